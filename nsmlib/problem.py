@@ -365,7 +365,7 @@ class InverseProblem:
         def relay(pt: TracePoint) -> None:
             if pt.source == "start":
                 return
-            emit(TracePoint(pt.seconds + offset, pt.incumbent, pt.bound, pt.source))
+            emit(TracePoint(pt.seconds + offset, pt.incumbent, pt.bound, pt.source, pt.nodes))
 
         tsolve = time.perf_counter()
         start_vec = None

@@ -22,18 +22,42 @@ ABS_GAP = 1e-6
 
 @dataclass
 class TracePoint:
-    """One moment of a solve: wall seconds since its start, incumbent and dual bound."""
+    """One progress event of a solve.
+
+    Attributes
+    ----------
+    seconds
+        Wall seconds since the start of the pipeline.
+    incumbent
+        Objective of the best design known at that moment (``inf`` before the first).
+    bound
+        Dual bound at that moment (``-inf`` before the first).
+    source
+        Where the incumbent came from: ``milp`` (HiGHS's own search), ``adjoint`` (a neural
+        adjoint design handed to HiGHS), ``gradient``/``start`` (the starting design),
+        ``polish``, ``enumeration`` or ``bab`` (:mod:`nsmlib.bab`).
+    nodes
+        Branch-and-bound nodes explored so far (0 where unknown).
+    """
 
     seconds: float
     incumbent: float
     bound: float
     source: str = "milp"
+    nodes: int = 0
+
+    @property
+    def gap(self) -> float:
+        """Relative gap of this moment (:func:`relative_gap`)."""
+        return relative_gap(self.incumbent, self.bound)
 
     def as_dict(self) -> dict:
         return {
             "seconds": float(self.seconds),
             "incumbent": _finite_or_none(self.incumbent),
             "bound": _finite_or_none(self.bound),
+            "gap": _finite_or_none(self.gap),
+            "nodes": int(self.nodes),
             "source": self.source,
         }
 
@@ -210,8 +234,8 @@ def solve_highs(
     t0 = time.perf_counter()
     state = {"inc": float("inf"), "bound": -float("inf")}
 
-    def record(inc: float, bound: float, source: str) -> None:
-        pt = TracePoint(time.perf_counter() - t0, inc, bound, source)
+    def record(inc: float, bound: float, source: str, nodes: int = 0) -> None:
+        pt = TracePoint(time.perf_counter() - t0, inc, bound, source, int(nodes))
         trace.append(pt)
         if on_progress is not None:
             try:
@@ -236,13 +260,13 @@ def solve_highs(
         if inc < state["inc"] - 1e-12:
             state["inc"] = inc
             state["bound"] = max(state["bound"], bnd)
-            record(inc, state["bound"], "milp")
+            record(inc, state["bound"], "milp", e.data_out.mip_node_count)
 
     def on_interrupt(e) -> None:
         bnd = float(e.data_out.mip_dual_bound)
         if np.isfinite(bnd) and bnd > state["bound"] + 1e-9 * max(1.0, abs(bnd)):
             state["bound"] = bnd
-            record(state["inc"], bnd, "milp")
+            record(state["inc"], bnd, "milp", e.data_out.mip_node_count)
         if stop is not None and stop.is_set():
             e.interrupt()
 
