@@ -85,6 +85,7 @@ def _cmd_invert(args) -> int:
         mip_gap=args.mip_gap,
         seed=args.seed,
         method=args.method,
+        hybrid=args.hybrid,
     )
     if args.json:
         print(json.dumps(result.to_dict()))
@@ -208,6 +209,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     inv.add_argument("--sum", type=float, default=None, help="the inputs must sum to S")
     inv.add_argument("--method", default="auto", choices=["auto", "milp", "enumeration"])
+    inv.add_argument(
+        "--hybrid",
+        action="store_true",
+        help="run the neural adjoint beside the MILP, handing its designs to HiGHS",
+    )
     inv.add_argument("--json", action="store_true", help="print one JSON object")
     inv.set_defaults(func=_cmd_invert)
     bnd = sub.add_parser("bounds", help="pre-activation bounds and stable/unstable ReLUs")

@@ -218,6 +218,7 @@ class InverseProblem:
         on_progress: Callable[[TracePoint], None] | None = None,
         stop: threading.Event | None = None,
         log: bool = False,
+        hybrid: bool | dict = False,
     ) -> InversionResult:
         """Solve and certify.
 
@@ -249,6 +250,11 @@ class InverseProblem:
             Called with each :class:`TracePoint` (incumbent or bound change).
         stop
             Set this event to stop the solve; the best design so far is returned.
+        hybrid
+            Run the neural adjoint beside the MILP (:mod:`nsmlib.hybrid`) and hand every design
+            of it that beats the incumbent to HiGHS during the solve; a dict sets its options
+            (``starts``, ``init``, ``lr``, ``max_iter``, ``rounds``, ``polish``).  Matrix path
+            only; the trace marks injected incumbents with source ``adjoint``.
         """
         t0 = time.perf_counter()
         if time_limit <= 0:
@@ -304,6 +310,60 @@ class InverseProblem:
                 timings=timings,
             )
 
+        stream = None
+        if hybrid:
+            if path == "pyomo" or (path == "auto" and self._model is not None):
+                raise InputError("the hybrid hands designs to highspy; use path='matrix'")
+            from nsmlib.hybrid import AdjointStream
+
+            opts = dict(hybrid) if isinstance(hybrid, dict) else {}
+            opts.setdefault("seed", seed)
+            stream = AdjointStream(self.network, self.targets, self.space, opts)
+        try:
+            return self._solve_milp(
+                t0,
+                deadline,
+                timings,
+                trace,
+                emit,
+                time_limit,
+                threads,
+                mip_gap,
+                abs_gap,
+                start,
+                do_polish,
+                seed,
+                path,
+                solver,
+                stop,
+                log,
+                stream,
+            )
+        finally:
+            if stream is not None:
+                stream.close()
+
+    def _solve_milp(
+        self,
+        t0,
+        deadline,
+        timings,
+        trace,
+        emit,
+        time_limit,
+        threads,
+        mip_gap,
+        abs_gap,
+        start,
+        do_polish,
+        seed,
+        path,
+        solver,
+        stop,
+        log,
+        stream,
+    ) -> InversionResult:
+        """Bounds, start, build and the HiGHS solve (with the adjoint stream, if any)."""
         if self._bounds is None and self._bounds_spec in ("auto", "lp"):
             if self._bounds_budget is None:
                 self._bounds_budget = min(5.0, 0.25 * time_limit)
@@ -338,6 +398,11 @@ class InverseProblem:
         timings["start"] = time.perf_counter() - ts
         if xs0 is not None:
             emit(TracePoint(time.perf_counter() - t0, obj0, -np.inf, source))
+        if stream is not None:
+            got = stream.poll()
+            if got is not None and got[1] < obj0 - 1e-12:
+                xs0, obj0 = got[0], float(got[1])
+                emit(TracePoint(time.perf_counter() - t0, obj0, -np.inf, "adjoint"))
 
         if stop is not None and stop.is_set():
             return self._result(
@@ -371,6 +436,16 @@ class InverseProblem:
         start_vec = None
         if xs0 is not None:
             start_vec = milp.point(self.network, xs0, self.targets, self.space)
+        inject = None
+        if stream is not None:
+
+            def inject():
+                got = stream.poll()
+                if got is None:
+                    return None
+                xs, obj = got[0], self.objective_of(got[0])
+                return milp.point(self.network, xs, self.targets, self.space), obj, "adjoint"
+
         common = dict(
             time_limit=remaining,
             threads=threads,
@@ -401,6 +476,7 @@ class InverseProblem:
                 milp.col_upper,
                 milp.integrality,
                 start=start_vec,
+                inject=inject,
                 log=log,
                 **common,
             )
@@ -418,6 +494,12 @@ class InverseProblem:
                     best_xs, best = pol, self.objective_of(pol)
         if xs0 is not None and obj0 < best and not use_pyomo:
             best_xs, best = xs0, obj0
+        if stream is not None:
+            stream.poll()
+            if stream.best is not None and out.status != "infeasible":
+                xa = stream.best[0]
+                if self.objective_of(xa) < best - 1e-12:
+                    best_xs, best = xa, self.objective_of(xa)
         status = out.status
         bound = max(float(out.bound), 0.0)  # an L1 error is never negative
         if status == "infeasible":
@@ -447,6 +529,18 @@ class InverseProblem:
             milp_objective=float(out.objective) if np.isfinite(out.objective) else None,
             timings=timings,
         )
+
+    def start(self, on_progress: Callable[[TracePoint], None] | None = None, **options):
+        """:meth:`solve` in a background thread: returns a :class:`~nsmlib.progress.SolveRun`
+        to iterate for progress events, stop, and ask for the result."""
+        from functools import partial
+
+        from nsmlib.progress import SolveRun
+
+        for key in ("on_progress", "stop"):
+            if key in options:
+                raise InputError(f"{key!r} is managed by the run; use its events and stop()")
+        return SolveRun(partial(self.solve, **options), on_progress=on_progress)
 
     def _snap(self, xs: np.ndarray) -> np.ndarray:
         """Clip MILP designs into the box and onto the grid (removing solver round-off)."""

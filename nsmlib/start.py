@@ -61,7 +61,18 @@ def starting_designs(network, targets, space, seed=0, budget=2.0, do_polish=True
             if p.objective <= g.objective:
                 x = p.x
         xs.append(x)
-    xs = np.array(xs)
+    return repair_designs(network, np.array(xs), targets, space, do_polish=do_polish)
+
+
+def repair_designs(network, xs, targets, space, do_polish=True):
+    """Designs of the box moved onto the design constraints: fixed inputs set, the ``D``
+    inputs of largest total magnitude kept under selection (each design re-polished on that
+    smaller box), grids rounded.  Returns ``(xs, objective)``, or ``(None, inf)`` when the
+    repaired designs still violate a constraint."""
+    targets = np.atleast_2d(targets)
+    xs = np.array(np.atleast_2d(xs), dtype=np.float64)
+    lo, up = space.bound_box()
+    xs = np.clip(xs, lo, up)
     for i, v in space.fixed.items():
         xs[:, i] = v
     if space.select is not None:

@@ -205,3 +205,32 @@ def test_infeasible_sum_is_reported(model_files):
     out = json.loads(p.stdout)
     assert out["status"] == "infeasible" and "sum 7 is out of reach" in out["message"]
     assert "Traceback" not in p.stderr and "out of reach" in p.stderr
+
+
+def test_invert_hybrid_traces_adjoint_incumbents():
+    from nsmlib.surrogates import load
+
+    s = load("demo-peaks-4")
+    t = s.network.forward((s.lower + np.array([0.3, 0.6, 0.2, 0.8]) * (s.upper - s.lower))[None])
+    target = ",".join(map(str, t[0]))
+    p = run(
+        "invert",
+        "demo-peaks-4",
+        "--target",
+        target,
+        "--bounds",
+        "ibp",
+        "--hybrid",
+        "--threads",
+        "1",
+        "--time-limit",
+        "30",
+        "--json",
+    )
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["status"] == "optimal"
+    assert out["trace"] and all(
+        {"seconds", "incumbent", "bound", "source"} <= set(e) for e in out["trace"]
+    )
+    assert "adjoint" in {e["source"] for e in out["trace"]}

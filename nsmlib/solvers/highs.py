@@ -171,6 +171,7 @@ def solve_highs(
     start_source: str = "start",
     on_progress: Callable[[TracePoint], None] | None = None,
     stop: threading.Event | None = None,
+    inject: Callable[[], tuple[np.ndarray, float, str] | None] | None = None,
     log: bool = False,
     options: dict | None = None,
 ) -> SolveOutput:
@@ -192,6 +193,11 @@ def solve_highs(
         Called with a :class:`TracePoint` whenever the incumbent or the bound changes.
     stop
         When set, HiGHS is interrupted at its next callback and the best point is returned.
+    inject
+        Asked for designs whenever HiGHS queries user solutions during the branch-and-bound;
+        returns ``(column vector, objective, source)`` or ``None``.  A vector whose objective
+        beats the incumbent is handed to HiGHS (``setSolution`` of the callback), and recorded
+        in the trace under its ``source``.
     options
         Further HiGHS options by name.
     """
@@ -274,9 +280,28 @@ def solve_highs(
         if stop.is_set():
             e.interrupt()
 
+    def on_user_solution(e) -> None:
+        try:
+            cand = inject()
+        except Exception:  # a broken source must not kill the solve
+            return
+        if cand is None:
+            return
+        vec, obj, source = cand
+        if not obj < state["inc"] - 1e-12:
+            return
+        if e.data_in.setSolution(np.asarray(vec, dtype=np.float64)) == highspy.HighsStatus.kOk:
+            state["inc"] = float(obj)
+            bnd = float(e.data_out.mip_dual_bound)
+            if np.isfinite(bnd):
+                state["bound"] = max(state["bound"], bnd)
+            record(float(obj), state["bound"], source, e.data_out.mip_node_count)
+
     if is_mip:
         h.cbMipImprovingSolution.subscribe(on_improving)
         h.cbMipInterrupt.subscribe(on_interrupt)
+        if inject is not None:
+            h.cbMipUserSolution.subscribe(on_user_solution)
     if stop is not None:
         if stop.is_set():
             return SolveOutput(
