@@ -84,8 +84,9 @@ def _cmd_invert(args) -> int:
         threads=args.threads,
         mip_gap=args.mip_gap,
         seed=args.seed,
-        method=args.method,
+        method=args.method or args.solver,
         hybrid=args.hybrid,
+        start=None if args.start == "none" else "gradient",
     )
     if args.json:
         print(json.dumps(result.to_dict()))
@@ -208,7 +209,24 @@ def build_parser() -> argparse.ArgumentParser:
         "--grid", default=None, help="steps K (or a comma list): x = lower + j (upper-lower)/K"
     )
     inv.add_argument("--sum", type=float, default=None, help="the inputs must sum to S")
-    inv.add_argument("--method", default="auto", choices=["auto", "milp", "enumeration"])
+    inv.add_argument(
+        "--solver",
+        default="auto",
+        choices=["auto", "milp", "bab"],
+        help="milp: HiGHS on the big-M MILP; bab: nsmlib's branch-and-bound; auto: by size",
+    )
+    inv.add_argument(
+        "--method",
+        default=None,
+        choices=["auto", "milp", "bab", "enumeration"],
+        help="as --solver, plus enumeration of every grid point (overrides --solver)",
+    )
+    inv.add_argument(
+        "--start",
+        default="gradient",
+        choices=["gradient", "none"],
+        help="starting design: a polished gradient search (default) or none",
+    )
     inv.add_argument(
         "--hybrid",
         action="store_true",

@@ -12,7 +12,9 @@ grids, linear constraints; several targets share one selection).
    repaired onto the constraints (:mod:`nsmlib.start`);
 3. the big-M MILP (:mod:`nsmlib.formulation`), solved by HiGHS from that start; or, for
    small fully discrete design spaces, exact enumeration of every grid point
-   (:func:`nsmlib.enumeration.enumerate_grid`), a certified method in its own right;
+   (:func:`nsmlib.enumeration.enumerate_grid`), a certified method in its own right; or, for
+   few free inputs, nsmlib's own input-splitting branch-and-bound (:mod:`nsmlib.bab`), which
+   certifies the paper's 4-ink gray targets in seconds where HiGHS's bound stays at 0;
 4. the answer re-simulated through the network; the better of the MILP's design and the start
    (after polishing the MILP's design on its piece where the constraints allow) is returned with
    the MILP's dual bound.
@@ -41,7 +43,9 @@ from nsmlib.result import InversionResult
 from nsmlib.solvers.highs import ABS_GAP, TracePoint, relative_gap, solve_highs
 from nsmlib.start import starting_designs
 
-METHODS = ("auto", "milp", "enumeration")
+METHODS = ("auto", "milp", "bab", "enumeration")
+BAB_MAX_INPUTS = 8
+"""``method="auto"`` picks the branch-and-bound when at most this many inputs are free."""
 
 
 def check_targets(network, target) -> np.ndarray:
@@ -242,10 +246,14 @@ class InverseProblem:
         solver
             ``"highs"`` or the name of any Pyomo solver (Pyomo path only).
         method
-            ``"milp"``, ``"enumeration"`` (every grid point; fully discrete spaces only) or
-            ``"auto"``: enumeration when every input is on a grid of at most
-            :data:`~nsmlib.enumeration.ENUMERATION_LIMIT` points and no Pyomo model was touched,
-            else the MILP.  The result's ``method`` says which answered.
+            ``"milp"``, ``"bab"`` (:mod:`nsmlib.bab`; boxes, fixed inputs and grids: other
+            constraints fall back to the MILP, and the message says so), ``"enumeration"``
+            (every grid point; fully discrete spaces only) or ``"auto"``: enumeration when
+            every input is on a grid of at most :data:`~nsmlib.enumeration.ENUMERATION_LIMIT`
+            points, else the branch-and-bound when at most :data:`BAB_MAX_INPUTS` inputs are
+            free and it handles the constraints, else the MILP (always the MILP once a Pyomo
+            model was touched, and for the hybrid).  The result's ``method`` says which
+            answered.
         on_progress
             Called with each :class:`TracePoint` (incumbent or bound change).
         stop
@@ -310,6 +318,31 @@ class InverseProblem:
                 timings=timings,
             )
 
+        note = ""
+        if method == "bab" or (method == "auto" and self._prefers_bab(hybrid)):
+            from nsmlib.bab import UnsupportedByBab
+            from nsmlib.bab.solver import check_supported
+
+            try:
+                check_supported(self.space)
+            except UnsupportedByBab as exc:
+                if method == "bab":
+                    note = f"{exc}; the MILP answered"
+            else:
+                return self._solve_bab(
+                    t0,
+                    time_limit,
+                    mip_gap,
+                    abs_gap,
+                    start,
+                    seed,
+                    threads,
+                    stop,
+                    emit,
+                    trace,
+                    hybrid,
+                )
+
         stream = None
         if hybrid:
             if path == "pyomo" or (path == "auto" and self._model is not None):
@@ -320,7 +353,7 @@ class InverseProblem:
             opts.setdefault("seed", seed)
             stream = AdjointStream(self.network, self.targets, self.space, opts)
         try:
-            return self._solve_milp(
+            result = self._solve_milp(
                 t0,
                 deadline,
                 timings,
@@ -342,6 +375,141 @@ class InverseProblem:
         finally:
             if stream is not None:
                 stream.close()
+        if note:
+            result.message = f"{note} ({result.message})" if result.message else note
+        return result
+
+    def _root_unstable(self) -> list[int]:
+        """Unstable ReLUs per layer under CROWN bounds on the whole box (the root node)."""
+        try:
+            lo, up = self.space.bound_box()
+            return compute_bounds(self.network, lo, up, "crown").unstable_per_layer()
+        except Exception:
+            return []
+
+    def _given_start(self, start) -> tuple[np.ndarray | None, float]:
+        """A user's starting design(s), validated: ``(xs, objective)``, or ``(None, inf)``
+        when it violates the design constraints."""
+        if isinstance(start, str):
+            raise InputError(f"unknown start {start!r}; use 'gradient', a design or None")
+        xs0 = np.atleast_2d(np.asarray(start, dtype=np.float64))
+        if xs0.shape[1] != self.network.input_size:
+            raise DimensionError(
+                f"start has {xs0.shape[1]} entries but the network takes "
+                f"{self.network.input_size} inputs"
+            )
+        if xs0.shape[0] != len(self.targets):
+            raise DimensionError(f"{xs0.shape[0]} starting designs for {len(self.targets)} targets")
+        xs0 = np.clip(xs0, *self.space.bound_box())
+        if all(self.space.contains(x) for x in xs0):
+            return xs0, self.objective_of(xs0)
+        return None, np.inf
+
+    def _prefers_bab(self, hybrid) -> bool:
+        """The ``auto`` rule: nsmlib's branch-and-bound for few free inputs (see
+        :data:`BAB_MAX_INPUTS`), the MILP otherwise, with a Pyomo model or for the hybrid."""
+        free = self.space.n - len(self.space.fixed)
+        return not hybrid and self._model is None and free <= BAB_MAX_INPUTS
+
+    def _solve_bab(
+        self, t0, time_limit, mip_gap, abs_gap, start, seed, threads, stop, emit, trace, hybrid
+    ) -> InversionResult:
+        """nsmlib's input-splitting branch-and-bound (:mod:`nsmlib.bab`), fed by the neural
+        adjoint's designs when ``hybrid``."""
+        from nsmlib.bab import branch_and_bound
+
+        stream = None
+        if hybrid:
+            from nsmlib.hybrid import AdjointStream
+
+            opts = dict(hybrid) if isinstance(hybrid, dict) else {}
+            opts.setdefault("seed", seed)
+            stream = AdjointStream(self.network, self.targets, self.space, opts)
+        try:
+            return self._run_bab(
+                branch_and_bound,
+                t0,
+                time_limit,
+                mip_gap,
+                abs_gap,
+                start,
+                seed,
+                threads,
+                stop,
+                emit,
+                trace,
+                stream,
+            )
+        finally:
+            if stream is not None:
+                stream.close()
+
+    def _run_bab(
+        self,
+        branch_and_bound,
+        t0,
+        time_limit,
+        mip_gap,
+        abs_gap,
+        start,
+        seed,
+        threads,
+        stop,
+        emit,
+        trace,
+        stream,
+    ) -> InversionResult:
+        xs0 = None
+        if isinstance(start, str) and start == "gradient":
+            budget = max(0.05, min(2.0, 0.1 * time_limit))
+            xs0, obj0 = self.starting_design(seed=seed, budget=budget)
+            if xs0 is not None:
+                emit(TracePoint(time.perf_counter() - t0, obj0, -np.inf, "gradient"))
+        elif start is not None:
+            xs0, obj0 = self._given_start(start)
+            if xs0 is not None:
+                emit(TracePoint(time.perf_counter() - t0, obj0, -np.inf, "start"))
+        offset = time.perf_counter() - t0
+
+        def relay(pt: TracePoint) -> None:
+            emit(TracePoint(pt.seconds + offset, pt.incumbent, pt.bound, pt.source, pt.nodes))
+
+        tb = time.perf_counter()
+        res = branch_and_bound(
+            self.network,
+            self.targets,
+            self.space,
+            time_limit=max(0.05, float(time_limit) - offset),
+            mip_gap=mip_gap,
+            abs_gap=abs_gap,
+            start=xs0,
+            on_progress=relay,
+            stop=stop,
+            seed=seed,
+            threads=threads or 1,
+            inject=None if stream is None else (lambda: (stream.poll() or (None,))[0]),
+        )
+        seconds = time.perf_counter() - t0
+        if res.status == "infeasible" and res.x is None:
+            status = "infeasible"
+        else:
+            status = res.status
+        return self._result(
+            status,
+            res.x,
+            res.bound if res.x is not None else np.inf,
+            seconds,
+            trace,
+            "bab",
+            f"{res.message}; {res.nodes} nodes",
+            abs_gap=abs_gap,
+            binaries=0,
+            unstable=self._root_unstable(),
+            bounds_method="crown",
+            timings={"bab": time.perf_counter() - tb},
+            nodes=res.nodes,
+            tree=res.tree,
+        )
 
     def _solve_milp(
         self,
@@ -377,24 +545,8 @@ class InverseProblem:
             budget = max(0.05, min(2.0, 0.1 * time_limit))
             xs0, obj0 = self.starting_design(seed=seed, budget=budget, do_polish=do_polish)
             source = "gradient"
-        elif start is not None and not isinstance(start, str):
-            xs0 = np.atleast_2d(np.asarray(start, dtype=np.float64))
-            if xs0.shape[1] != self.network.input_size:
-                raise DimensionError(
-                    f"start has {xs0.shape[1]} entries but the network takes "
-                    f"{self.network.input_size} inputs"
-                )
-            if xs0.shape[0] != len(self.targets):
-                raise DimensionError(
-                    f"{xs0.shape[0]} starting designs for {len(self.targets)} targets"
-                )
-            xs0 = np.clip(xs0, *self.space.bound_box())
-            if all(self.space.contains(x) for x in xs0):
-                obj0 = self.objective_of(xs0)
-            else:
-                xs0 = None
         elif start is not None:
-            raise InputError(f"unknown start {start!r}; use 'gradient', a design or None")
+            xs0, obj0 = self._given_start(start)
         timings["start"] = time.perf_counter() - ts
         if xs0 is not None:
             emit(TracePoint(time.perf_counter() - t0, obj0, -np.inf, source))
@@ -528,6 +680,7 @@ class InverseProblem:
             bounds_method=bounds.method,
             milp_objective=float(out.objective) if np.isfinite(out.objective) else None,
             timings=timings,
+            nodes=out.nodes,
         )
 
     def start(self, on_progress: Callable[[TracePoint], None] | None = None, **options):

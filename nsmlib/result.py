@@ -40,6 +40,10 @@ class InversionResult:
         The exact method that answered: ``milp`` or ``enumeration``.
     selected
         With a selection constraint: the inputs that are non-zero in the answer.
+    nodes
+        Branch-and-bound nodes explored (HiGHS's or :mod:`nsmlib.bab`'s).
+    tree
+        The recorded search tree of :mod:`nsmlib.bab` (``method="bab"`` only).
     """
 
     status: str
@@ -59,6 +63,8 @@ class InversionResult:
     timings: dict = field(default_factory=dict)
     message: str = ""
     selected: list[int] | None = None
+    nodes: int = 0
+    tree: object | None = None
 
     @property
     def certified(self) -> bool:
@@ -89,6 +95,7 @@ class InversionResult:
             "binaries": int(self.binaries),
             "unstable": [int(u) for u in self.unstable],
             "method": self.method,
+            "nodes": int(self.nodes),
             "bounds_method": self.bounds_method,
             "timings": {k: float(v) for k, v in self.timings.items()},
             "message": self.message,

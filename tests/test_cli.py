@@ -221,6 +221,8 @@ def test_invert_hybrid_traces_adjoint_incumbents():
         "--bounds",
         "ibp",
         "--hybrid",
+        "--start",
+        "none",
         "--threads",
         "1",
         "--time-limit",
@@ -234,3 +236,13 @@ def test_invert_hybrid_traces_adjoint_incumbents():
         {"seconds", "incumbent", "bound", "source"} <= set(e) for e in out["trace"]
     )
     assert "adjoint" in {e["source"] for e in out["trace"]}
+
+
+@pytest.mark.parametrize("solver", ["milp", "bab"])
+def test_invert_solver_flag_picks_the_solver(model_files, solver):
+    d, net, t = model_files
+    p = run("invert", d / "net.onnx", "--target", d / "t.npy", "--solver", solver, "--json")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["method"] == solver and out["status"] == "optimal"
+    assert abs(out["objective"] - np.abs(net.forward(np.array(out["x"])) - t).sum()) < 1e-6

@@ -32,10 +32,24 @@ def test_milp_equals_enumeration(index, start, bounds, solve_options):
 
 
 def test_tiny_net_reaches_zero(tiny_net, solve_options):
-    res = invert(tiny_net, [0.25], 0, 1, **solve_options)
-    assert res.status == "optimal"
+    res = invert(tiny_net, [0.25], 0, 1, method="milp", **solve_options)
+    assert res.status == "optimal" and res.method == "milp"
     assert res.objective <= 1e-9
     assert res.binaries == 2
+
+
+def test_auto_picks_branch_and_bound_for_few_inputs_and_says_so(tiny_net, solve_options):
+    res = invert(tiny_net, [0.25], 0, 1, **solve_options)
+    assert res.status == "optimal" and res.method == "bab" and res.objective <= 1e-9
+    assert res.binaries == 0 and len(res.unstable) == 1 and res.nodes >= 1
+    wide = random_mlp([9, 8, 2], seed=0)
+    assert invert(wide, [0.1, 0.2], 0, 1, **solve_options).method == "milp"
+
+
+def test_bab_falls_back_to_the_milp_for_selection_and_says_why(solve_options):
+    net = random_mlp([4, 8, 2], seed=1)
+    res = invert(net, [0.1, 0.2], 0, 1, select=2, method="bab", **solve_options)
+    assert res.method == "milp" and "'select' needs the MILP" in res.message
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -71,19 +85,30 @@ def test_time_limit_returns_best_design_bound_and_gap():
     assert wall < limit + 5.0  # honoured, with room for start-up on a busy machine
 
 
-def test_stop_event_interrupts_and_keeps_design():
+@pytest.mark.parametrize("method", ["milp", "bab"])
+def test_stop_event_interrupts_and_keeps_design(method):
     net, t = _hard_problem()
     stop = threading.Event()
     seen = []
 
     def on_progress(pt):
         seen.append(pt)
-        if pt.source == "milp":
+        if pt.source == method:
             stop.set()
 
     res = invert(
-        net, t, 0, 1, bounds="ibp", time_limit=120, threads=1, on_progress=on_progress, stop=stop
+        net,
+        t,
+        0,
+        1,
+        bounds="ibp",
+        time_limit=120,
+        threads=1,
+        on_progress=on_progress,
+        stop=stop,
+        method=method,
     )
+    assert res.method == method
     assert res.status in ("interrupted", "optimal")
     assert res.x is not None and np.isfinite(res.objective)
     assert seen and res.seconds < 60
@@ -93,7 +118,7 @@ def test_given_start_is_used(solve_options):
     net = random_mlp([2, 6, 6, 2], seed=0)
     t = _target(net, 0)
     x0 = np.array([0.5, 0.5])
-    res = invert(net, t, 0, 1, start=x0, **solve_options)
+    res = invert(net, t, 0, 1, start=x0, method="milp", **solve_options)
     assert res.trace[0].source == "start"
     assert abs(res.trace[0].incumbent - np.abs(net.forward(x0) - t).sum()) < 1e-9
 
@@ -106,8 +131,9 @@ def test_bad_input_is_named():
         InverseProblem(net, [0, np.nan, 0])
     with pytest.raises(InputError, match="above upper bound"):
         InverseProblem(net, [0, 0, 0], lower=[0, 1], upper=[1, 0.5])
-    with pytest.raises(DimensionError, match="start has 3 entries"):
-        invert(net, [0, 0, 0], start=np.zeros(3))
+    for method in ("milp", "bab"):
+        with pytest.raises(DimensionError, match="start has 3 entries"):
+            invert(net, [0, 0, 0], start=np.zeros(3), method=method)
     with pytest.raises(InputError, match="time limit"):
         invert(net, [0, 0, 0], time_limit=0)
 

@@ -3,6 +3,9 @@
 
 ``ibp``
     interval bound propagation (:mod:`nsmlib.bounds.interval`), microseconds.
+``crown``
+    backward linear relaxation (CROWN) intersected with interval bounds
+    (:mod:`nsmlib.bounds.crown`), milliseconds, much tighter than ``ibp`` on deep nets.
 ``lp``
     LP tightening of every unstable neuron (:mod:`nsmlib.bounds.lp`).
 ``auto`` (the default)
@@ -21,6 +24,7 @@ cost per setup.
 from __future__ import annotations
 
 from nsmlib.bounds.base import NetworkBounds, check_box
+from nsmlib.bounds.crown import crown_bounds
 from nsmlib.bounds.interval import interval_bounds
 from nsmlib.bounds.lp import lp_bounds
 from nsmlib.bounds.milp import milp_bounds
@@ -37,6 +41,7 @@ def auto_bounds(network, lower, upper, time_budget: float | None = None, **kw) -
 
 BOUND_METHODS = {
     "ibp": interval_bounds,
+    "crown": crown_bounds,
     "lp": lp_bounds,
     "auto": auto_bounds,
     "milp": milp_bounds,
@@ -71,6 +76,7 @@ __all__ = [
     "NetworkBounds",
     "check_box",
     "compute_bounds",
+    "crown_bounds",
     "interval_bounds",
     "lp_bounds",
     "milp_bounds",

@@ -1,0 +1,51 @@
+r"""Certified inverse design by branch-and-bound over input boxes, with CROWN bounds in torch.
+
+The problem is :math:`\min_{x \in \mathcal X} \|F(x) - t\|_1` over a box
+:math:`\mathcal X = [\underline x, \overline x]` (inputs may be fixed or on grids).
+A *node* is a sub-box :math:`[l, u] \subseteq \mathcal X`.
+
+**Lower bound of a node.**
+
+1. Pre-activation bounds :math:`\underline z^k \le z^k(x) \le \overline z^k` of every layer, by
+   backward linear relaxation (CROWN, :mod:`nsmlib.bab.crown`): each unstable ReLU
+   (:math:`\underline z < 0 < \overline z`) is replaced by
+   :math:`\alpha z \le \max(z, 0) \le \tfrac{\overline z}{\overline z - \underline z}
+   (z - \underline z)`, :math:`\alpha = [\overline z > -\underline z]`, back-substituted to the
+   input and minimised over the box, intersected with interval bounds and with the parent's
+   bounds; one batch of nodes at a time, in float64.
+2. For any :math:`s \in [-1, 1]^K`,
+
+   .. math::
+
+       \min_{x \in [l, u]} \|F(x) - t\|_1 \;\ge\; \min_{x \in [l, u]} s^\top F(x) - s^\top t
+       \;\ge\; \lambda^{+\top} l + \lambda^{-\top} u + c(s),
+
+   where :math:`\lambda^\top x + c(s)` is the backward linear lower bound of :math:`s^\top F`.
+   :math:`s` starts at :math:`\mathrm{sign}(F(m) - t)` at the box centre :math:`m` (or at the
+   parent's best :math:`s`) and takes a few projected gradient steps (with the final pass's
+   lower slopes :math:`\alpha`); the node's bound is the best iterate, at least 0 and at
+   least its parent's bound.
+3. A node on which every ReLU is stable is one linear piece, :math:`F(x) = A x + c`: its
+   exact minimum is one LP (:func:`nsmlib.polish.solve_piece`), status ``piece``.
+
+**Upper bounds.** :math:`F` is evaluated at every node's centre and at the corner minimising
+its linear bound; whenever the incumbent improves it is polished
+(:func:`nsmlib.polish.polish`: exact LPs on its linear piece and the neighbours).
+
+**Branching.** The open node of least bound is split (best first, ``batch`` at a time) along
+the input maximising :math:`|\lambda_i| (u_i - l_i)` (the widest relative width if all vanish),
+at the midpoint; a gridded input is split between neighbouring grid points,
+:math:`[l, g_k]` and :math:`[g_{k+1}, u]`.  Nodes with :math:`\beta \ge f^* -
+\max(\epsilon_{abs}, \epsilon_{rel} |f^*|)` are pruned, and the search is certified when every
+open bound is there.  A node without free continuous inputs and with few grid points is
+evaluated at all of them (status ``point``).
+
+Selection, sums and general linear constraints raise :class:`UnsupportedByBab` (use the MILP).
+"""
+
+from __future__ import annotations
+
+from nsmlib.bab.solver import BabResult, UnsupportedByBab, branch_and_bound, solve_box
+from nsmlib.bab.tree import Node, Tree
+
+__all__ = ["BabResult", "Node", "Tree", "UnsupportedByBab", "branch_and_bound", "solve_box"]

@@ -1,0 +1,371 @@
+r"""Batched backward linear bounds (CROWN) of a ReLU network over boxes, in torch float64.
+
+Every ReLU :math:`h = \max(z, 0)` with pre-activation bounds :math:`l \le z \le u` lies between
+two lines,
+
+.. math::
+
+    \alpha z \;\le\; h \;\le\; \frac{u}{u - l} (z - l) \quad (l < 0 < u), \qquad
+    h = z \ (l \ge 0), \qquad h = 0 \ (u \le 0),
+
+with any :math:`\alpha \in [0, 1]` (by default the adaptive choice :math:`\alpha = [u > -l]`).
+A linear function :math:`\Lambda h^{j} + c` of a layer's output is bounded below by
+replacing :math:`h^j_i` by its lower line where :math:`\Lambda_{\cdot i} \ge 0` and by its upper
+line otherwise, which gives a linear function of :math:`z^j = W^j h^{j-1} + b^j`, hence of
+:math:`h^{j-1}`; repeating down to the input and minimising over the box,
+
+.. math::
+
+    \min_{x \in [\underline x, \overline x]} \lambda^\top x + c
+    = \lambda^{+\top} \underline x + \lambda^{-\top} \overline x + c ,
+
+bounds every pre-activation (rows :math:`W^k` and :math:`-W^k` together give lower and upper
+bounds).  Each layer's bounds are intersected with interval bounds (and with bounds known for an
+enclosing box) before the next layer uses them.
+
+The objective's bound uses a sign vector :math:`s \in [-1, 1]^K`:
+:math:`\|F(x) - t\|_1 \ge s^\top (F(x) - t)`, and one backward pass of the row :math:`s^\top W^L`
+bounds :math:`\min_x s^\top F(x)`; :func:`objective_bound` improves :math:`s` (and the lower
+slopes :math:`\alpha` of that pass) by projected gradient ascent, every iterate being a valid
+bound.  All tensors carry a leading batch dimension ``B`` (one box per row).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+DTYPE = torch.float64
+
+
+class TorchNet:
+    """The weights of a :class:`~nsmlib.network.NetworkDefinition` as float64 tensors."""
+
+    def __init__(self, network) -> None:
+        self.network = network
+        self.W = [torch.as_tensor(layer.weight, dtype=DTYPE) for layer in network.layers]
+        self.b = [torch.as_tensor(layer.bias, dtype=DTYPE) for layer in network.layers]
+        self.Wp = [w.clamp(min=0.0) for w in self.W]
+        self.Wn = [w.clamp(max=0.0) for w in self.W]
+        # rows W^k and -W^k stacked: one backward pass gives lower and upper bounds of z^k
+        self.W2 = [torch.cat([w, -w], 0) for w in self.W]
+        self.b2 = [torch.cat([b, -b], 0) for b in self.b]
+
+    @property
+    def num_layers(self) -> int:
+        return len(self.W)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """:math:`F(x)` for a batch ``(m, n)``."""
+        v = x
+        for i, (w, b) in enumerate(zip(self.W, self.b, strict=True)):
+            v = v @ w.T + b
+            if i < len(self.W) - 1:
+                v = v.clamp(min=0.0)
+        return v
+
+
+def relaxation(lo: torch.Tensor, up: torch.Tensor, alpha: torch.Tensor | None = None):
+    r"""Slopes and intercept of the ReLU's linear bounds :math:`a_l z \le h \le a_u z + c_u`.
+
+    Parameters
+    ----------
+    lo, up
+        Pre-activation bounds ``(B, m)``.
+    alpha
+        Lower slopes of the unstable neurons ``(B, m)`` in ``[0, 1]``; ``None`` takes
+        :math:`[u > -l]`.
+    """
+    active = lo >= 0.0
+    unstable = (lo < 0.0) & (up > 0.0)
+    denom = torch.where(unstable, up - lo, torch.ones_like(up))
+    slope = torch.where(unstable, up / denom, active.to(DTYPE))
+    c_u = torch.where(unstable, -slope * lo, torch.zeros_like(lo))
+    if alpha is None:
+        alpha = (up > -lo).to(DTYPE)
+    a_l = torch.where(unstable, alpha, active.to(DTYPE))
+    return a_l, slope, c_u
+
+
+def backward(net: TorchNet, lam, const, relax, top: int):
+    r"""Lower bound of :math:`\Lambda h^{top} + c` as a linear function of the input.
+
+    Parameters
+    ----------
+    lam
+        ``(B, R, m_top)``: coefficients on the output of ReLU layer ``top``.
+    const
+        ``(B, R)``.
+    relax
+        ``relax[j] = (a_l, a_u, c_u)`` of every ReLU layer ``j <= top``.
+    top
+        Index of the ReLU layer whose output ``lam`` multiplies.
+
+    Returns
+    -------
+    (lam_x, const)
+        ``lam_x`` ``(B, R, n)`` and ``const`` ``(B, R)``: the bound is ``lam_x x + const``.
+    """
+    for j in range(top, -1, -1):
+        a_l, a_u, c_u = relax[j]
+        neg = lam.clamp(max=0.0)
+        const = const + torch.bmm(neg, c_u.unsqueeze(-1)).squeeze(-1)
+        # lam+ a_l + lam- a_u = lam a_l + lam- (a_u - a_l)
+        lam = torch.addcmul(lam * a_l.unsqueeze(1), neg, (a_u - a_l).unsqueeze(1))
+        const = const + lam @ net.b[j]
+        lam = lam @ net.W[j]
+    return lam, const
+
+
+def concretise(lam_x, const, xl, xu):
+    r""":math:`\min_{x \in [x_l, x_u]} \lambda^\top x + c` per row: ``(B, R)``."""
+    return (
+        const
+        + (lam_x.clamp(min=0.0) * xl.unsqueeze(1)).sum(-1)
+        + (lam_x.clamp(max=0.0) * xu.unsqueeze(1)).sum(-1)
+    )
+
+
+@dataclass
+class LayerBounds:
+    """Pre-activation bounds of the ReLU layers (and optionally the output) for a batch.
+
+    Attributes
+    ----------
+    lower, upper
+        One ``(B, m_k)`` tensor per layer bounded.
+    n_relu
+        How many of them are ReLU layers (the first ``n_relu``).
+    """
+
+    lower: list[torch.Tensor]
+    upper: list[torch.Tensor]
+    n_relu: int
+
+    def unstable(self) -> torch.Tensor:
+        """Number of unstable ReLUs per box, ``(B,)``."""
+        count = torch.zeros(self.lower[0].shape[0], dtype=torch.long)
+        for lo, up in zip(self.lower[: self.n_relu], self.upper[: self.n_relu], strict=True):
+            count += ((lo < 0) & (up > 0)).sum(-1)
+        return count
+
+
+def layer_bounds(
+    net: TorchNet,
+    xl: torch.Tensor,
+    xu: torch.Tensor,
+    prior: tuple[list[torch.Tensor], list[torch.Tensor]] | None = None,
+    output: bool = False,
+    crown: bool = True,
+) -> LayerBounds:
+    """CROWN bounds of every ReLU layer's pre-activation on each box, intersected with interval
+    bounds (and with ``prior`` bounds, valid on enclosing boxes).
+
+    Parameters
+    ----------
+    xl, xu
+        Boxes ``(B, n)``.
+    prior
+        ``(lows, ups)`` lists of ``(B, m_k)`` known to hold (for instance the parent box's).
+    output
+        Also bound the output layer.
+    crown
+        ``False`` gives interval bounds only.
+    """
+    n_layers = net.num_layers
+    last = n_layers if output else n_layers - 1
+    lows: list[torch.Tensor] = []
+    ups: list[torch.Tensor] = []
+    relax = []
+    for k in range(last):
+        if k == 0:
+            lo = xl @ net.Wp[0].T + xu @ net.Wn[0].T + net.b[0]
+            up = xu @ net.Wp[0].T + xl @ net.Wn[0].T + net.b[0]
+        else:
+            hl, hu = lows[k - 1].clamp(min=0.0), ups[k - 1].clamp(min=0.0)
+            lo = hl @ net.Wp[k].T + hu @ net.Wn[k].T + net.b[k]
+            up = hu @ net.Wp[k].T + hl @ net.Wn[k].T + net.b[k]
+            if prior is not None and k < len(prior[0]):
+                lo = torch.maximum(lo, prior[0][k])
+                up = torch.minimum(up, prior[1][k])
+            # CROWN only where interval bounds leave the neuron unstable (the output: all rows),
+            # so that a box's bounds do not depend on the other boxes of its batch
+            need = (lo < 0) & (up > 0) if k < n_layers - 1 else torch.ones_like(lo, dtype=bool)
+            rows = torch.nonzero(need.any(0)).flatten()
+            if crown and rows.numel():
+                m = net.W[k].shape[0]
+                B = xl.shape[0]
+                r = rows.numel()
+                both = torch.cat([rows, rows + m])
+                lam = net.W2[k][both].expand(B, -1, -1)
+                const = net.b2[k][both].expand(B, -1)
+                lam_x, const = backward(net, lam, const, relax, k - 1)
+                val = concretise(lam_x, const, xl, xu)
+                sel = need[:, rows]
+                lo[:, rows] = torch.where(sel, torch.maximum(lo[:, rows], val[:, :r]), lo[:, rows])
+                up[:, rows] = torch.where(sel, torch.minimum(up[:, rows], -val[:, r:]), up[:, rows])
+        if k == 0 and prior is not None:
+            lo = torch.maximum(lo, prior[0][0])
+            up = torch.minimum(up, prior[1][0])
+        up = torch.maximum(up, lo)  # rounding can cross them on a point box
+        lows.append(lo)
+        ups.append(up)
+        if k < n_layers - 1:
+            relax.append(relaxation(lo, up))
+    return LayerBounds(lows, ups, n_layers - 1)
+
+
+@dataclass
+class ObjectiveBound:
+    r"""Lower bounds of :math:`\min_{x \in \text{box}} \|F(x) - t\|_1` for a batch of boxes.
+
+    Attributes
+    ----------
+    value
+        ``(B,)`` the bound (not yet clipped at 0).
+    s
+        ``(B, K)`` the sign vector that gave it.
+    lam
+        ``(B, n)`` the input coefficients of the final linear bound.
+    corner
+        ``(B, n)`` the box corner minimising that linear bound.
+    alpha
+        The lower slopes of the final pass that gave it, one ``(B, m_k)`` per ReLU layer.
+    """
+
+    value: torch.Tensor
+    s: torch.Tensor
+    lam: torch.Tensor
+    corner: torch.Tensor
+    alpha: list[torch.Tensor]
+
+
+def _fixed_relaxation(bounds: LayerBounds, top: int):
+    """The parts of each ReLU layer's relaxation that do not depend on :math:`\\alpha`."""
+    out = []
+    for lo, up in zip(bounds.lower[: top + 1], bounds.upper[: top + 1], strict=True):
+        _, slope, c_u = relaxation(lo, up, torch.zeros_like(lo))
+        unstable = (lo < 0.0) & (up > 0.0)
+        out.append((unstable, (lo >= 0.0).to(DTYPE), slope, c_u))
+    return out
+
+
+def _final_pass(net, s, alphas, fixed, t, xl, xu):
+    top = net.num_layers - 2
+    relax = [
+        (torch.where(unstable, a, active), slope, c_u)
+        for (unstable, active, slope, c_u), a in zip(fixed, alphas, strict=True)
+    ]
+    lam = (s @ net.W[-1]).unsqueeze(1)
+    const = (s * (net.b[-1] - t)).sum(-1, keepdim=True)
+    lam_x, const = backward(net, lam, const, relax, top)
+    return concretise(lam_x, const, xl, xu)[:, 0], lam_x[:, 0, :]
+
+
+class _Adam:
+    """Adam ascent steps on a list of tensors, in place (torch.optim would import dynamo)."""
+
+    def __init__(self, params, lr, betas=(0.9, 0.999), eps=1e-8) -> None:
+        self.params, self.lr, self.betas, self.eps = params, lr, betas, eps
+        self.m = [torch.zeros_like(p) for p in params]
+        self.v = [torch.zeros_like(p) for p in params]
+        self.t = 0
+
+    def ascend(self, grads) -> None:
+        self.t += 1
+        b1, b2 = self.betas
+        c1, c2 = 1 - b1**self.t, 1 - b2**self.t
+        for p, g, m, v in zip(self.params, grads, self.m, self.v, strict=True):
+            m.mul_(b1).add_(g, alpha=1 - b1)
+            v.mul_(b2).addcmul_(g, g, value=1 - b2)
+            p.add_(self.lr * (m / c1) / ((v / c2).sqrt() + self.eps))
+
+
+def objective_bound(
+    net: TorchNet,
+    bounds: LayerBounds,
+    xl: torch.Tensor,
+    xu: torch.Tensor,
+    t: torch.Tensor,
+    s0: torch.Tensor,
+    steps: int = 10,
+    lr: float = 0.1,
+    optimise_alpha: bool = True,
+    alpha0: list[torch.Tensor] | None = None,
+) -> ObjectiveBound:
+    r"""The best of ``steps`` projected Adam iterates of the sign-vector bound.
+
+    Parameters
+    ----------
+    bounds
+        From :func:`layer_bounds` on the same boxes.
+    t
+        The target ``(K,)`` or ``(B, K)``.
+    s0
+        Starting sign vectors ``(B, K)`` (clipped to :math:`[-1, 1]`).
+    steps
+        Ascent steps on :math:`s` (and on the lower slopes :math:`\alpha` of the final pass
+        when ``optimise_alpha``); ``0`` evaluates ``s0`` only.  Every iterate is projected
+        back on :math:`[-1, 1]^K \times [0, 1]^m` and is a valid bound; the best is kept.
+    lr
+        Adam's step length.
+    alpha0
+        Starting lower slopes, one ``(B, m_k)`` per ReLU layer (default :math:`[u > -l]`).
+    """
+    if net.num_layers == 1:  # an affine network: no ReLU to relax
+        s = s0.clamp(-1.0, 1.0)
+        lam = s @ net.W[0]
+        val = ((s * (net.b[0] - t)).sum(-1) + (lam.clamp(min=0) * xl).sum(-1)) + (
+            lam.clamp(max=0) * xu
+        ).sum(-1)
+        return ObjectiveBound(val, s, lam, torch.where(lam >= 0, xl, xu), [])
+    n_relu = net.num_layers - 1
+    lows, ups = bounds.lower[:n_relu], bounds.upper[:n_relu]
+    s = s0.clamp(-1.0, 1.0).detach().clone()
+    if alpha0 is None:
+        alphas = [(up > -lo).to(DTYPE) for lo, up in zip(lows, ups, strict=True)]
+    else:
+        alphas = [a.detach().clamp(0.0, 1.0).clone() for a in alpha0]
+    fixed = _fixed_relaxation(bounds, n_relu - 1)
+    params = [s] + (alphas if optimise_alpha else [])
+    if steps > 0:
+        for p in params:
+            p.requires_grad_(True)
+    adam = _Adam(params, lr)
+    best_val = best_s = best_lam = None
+    best_alpha = alphas
+    for it in range(steps + 1):
+        grad_on = it < steps
+        with torch.set_grad_enabled(grad_on):
+            val, lam = _final_pass(net, s, alphas, fixed, t, xl, xu)
+        with torch.no_grad():
+            v = val.detach()
+            if best_val is None:
+                best_val, best_s, best_lam = v.clone(), s.detach().clone(), lam.detach().clone()
+                best_alpha = [a.detach().clone() for a in alphas]
+            else:
+                better = v > best_val
+                best_val = torch.where(better, v, best_val)
+                col = better.unsqueeze(1)
+                best_s = torch.where(col, s.detach(), best_s)
+                best_lam = torch.where(col, lam.detach(), best_lam)
+                best_alpha = [
+                    torch.where(col, a.detach(), ba)
+                    for a, ba in zip(alphas, best_alpha, strict=True)
+                ]
+        if not grad_on:
+            break
+        grads = torch.autograd.grad(val.sum(), params)
+        with torch.no_grad():
+            adam.ascend(grads)
+            s.clamp_(-1.0, 1.0)
+            for a in alphas:
+                a.clamp_(0.0, 1.0)
+    corner = torch.where(best_lam >= 0, xl, xu)
+    return ObjectiveBound(best_val, best_s, best_lam, corner, best_alpha)
+
+
+def as_tensor(a) -> torch.Tensor:
+    return torch.as_tensor(np.asarray(a, dtype=np.float64), dtype=DTYPE)

@@ -1,0 +1,342 @@
+r"""One best-first branch-and-bound search over input boxes, for one target.
+
+:class:`Search` keeps a heap of open boxes keyed by their lower bound, takes up to ``batch`` of
+the lowest, splits each in two along one input and bounds all children in one batched pass of
+:mod:`nsmlib.bab.crown`; it stops when the incumbent :math:`f^*` and the least open bound
+:math:`\beta` satisfy :math:`f^* - \beta \le \max(\epsilon_{abs}, \epsilon_{rel} |f^*|)`.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+
+import numpy as np
+import torch
+
+from nsmlib.bab.crown import DTYPE, TorchNet, layer_bounds, objective_bound
+from nsmlib.bab.tree import Node, Tree
+from nsmlib.polish import polish, solve_piece
+
+ENUMERATE_POINTS = 64
+"""A node with no free continuous input and at most this many grid points is evaluated at all
+of them (status ``point``)."""
+
+LP_SLACK = 1e-9
+"""Relative slack taken off an LP's optimum before it serves as a bound (LP tolerances)."""
+
+
+class Search:
+    """State of the search for one target.
+
+    Parameters
+    ----------
+    net
+        The network's tensors (:class:`~nsmlib.bab.crown.TorchNet`).
+    target
+        ``(K,)``.
+    lower, upper
+        The design box with fixed inputs already collapsed (``lower == upper``).
+    origin, steps
+        Grid origin and step per input (step 0: continuous).
+    tree
+        Where nodes are recorded (``None``: nothing kept beyond the open nodes).
+    """
+
+    def __init__(
+        self,
+        net: TorchNet,
+        target: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        origin: np.ndarray,
+        steps: np.ndarray,
+        *,
+        mip_gap: float,
+        abs_gap: float,
+        batch: int,
+        t0: float,
+        tree: Tree | None,
+        target_index: int = 0,
+        bound_steps: int = 10,
+        lr: float = 0.1,
+        branching: str = "hybrid",
+        ratio: float = 4.0,
+    ) -> None:
+        self.net = net
+        self.network = net.network
+        self.t = np.asarray(target, dtype=np.float64)
+        self.tt = torch.as_tensor(self.t, dtype=DTYPE)
+        self.lower, self.upper = lower, upper
+        self.origin, self.steps = origin, steps
+        self.grid = steps > 0
+        self.root_width = np.where(upper > lower, upper - lower, 1.0)
+        self.mip_gap, self.abs_gap = mip_gap, abs_gap
+        self.batch = batch
+        self.t0 = t0
+        self.tree = tree
+        self.target_index = target_index
+        self.bound_steps = bound_steps
+        self.lr = lr
+        self.branching, self.ratio = branching, ratio
+        self.heap: list[tuple[float, int, int]] = []
+        self.open: dict[int, tuple[Node, dict]] = {}
+        self.closed_min = np.inf
+        self.incumbent = np.inf
+        self.x: np.ndarray | None = None
+        self.nodes = 0
+        self._ids = itertools.count()
+        self._tick = itertools.count()
+
+    # -- helpers ---------------------------------------------------------------------------
+    def tol(self) -> float:
+        return max(self.abs_gap, self.mip_gap * abs(self.incumbent))
+
+    def bound(self) -> float:
+        """Certified lower bound: least bound over open and closed leaves, and the incumbent."""
+        b = min(self.closed_min, self.incumbent)
+        if self.heap:
+            b = min(b, self.heap[0][0])
+        return max(float(b), 0.0)
+
+    def certified(self) -> bool:
+        """Gap within tolerance, or nothing left open (every leaf closed by bound or exactly)."""
+        if not np.isfinite(self.incumbent):
+            return False
+        return not self.heap or self.incumbent - self.bound() <= self.tol()
+
+    def snap(self, X: np.ndarray, lo: np.ndarray, up: np.ndarray) -> np.ndarray:
+        """Round gridded inputs to the grid and clip into the boxes (rows of ``lo``/``up``)."""
+        X = np.clip(X, lo, up)
+        if self.grid.any():
+            g = self.grid
+            k = np.round((X[:, g] - self.origin[g]) / self.steps[g])
+            X[:, g] = np.clip(self.origin[g] + k * self.steps[g], lo[:, g], up[:, g])
+        return X
+
+    def free(self, lo: np.ndarray, up: np.ndarray) -> np.ndarray:
+        """Inputs that may still be split, ``(B, n)``."""
+        w = up - lo
+        thresh = np.where(self.grid, 0.5 * self.steps, 0.0)
+        return w > thresh
+
+    def grid_points(self, lo: np.ndarray, up: np.ndarray) -> np.ndarray:
+        """Grid points per box (``inf`` where a continuous input is free)."""
+        w = up - lo
+        cont_free = ((w > 0) & ~self.grid).any(axis=1)
+        counts = np.where(self.grid, np.round(w / np.where(self.grid, self.steps, 1.0)) + 1, 1.0)
+        return np.where(cont_free, np.inf, counts.prod(axis=1))
+
+    def objective(self, X: np.ndarray) -> np.ndarray:
+        """:math:`\\|F(x) - t\\|_1` per row, in torch float64 (one thread, no BLAS pool)."""
+        with torch.no_grad():
+            Y = self.net.forward(torch.as_tensor(X, dtype=DTYPE))
+            return (Y - self.tt).abs().sum(-1).numpy()
+
+    def new_node(self, parent: int, depth: int, lo, up) -> Node:
+        node = Node(next(self._ids), parent, depth, lo, up, target=self.target_index)
+        if self.tree is not None:
+            self.tree.add(node)
+        self.nodes += 1
+        return node
+
+    def close(self, node: Node, status: str) -> None:
+        node.status = status
+        self.closed_min = min(self.closed_min, node.bound)
+
+    def seconds(self) -> float:
+        return time.perf_counter() - self.t0
+
+    # -- incumbents -------------------------------------------------------------------------
+    def offer(self, x: np.ndarray, value: float, do_polish: bool = True) -> bool:
+        """Take ``x`` as incumbent if it improves, after polishing it on its linear pieces."""
+        if not value < self.incumbent - 1e-12:
+            return False
+        if do_polish and (~self.grid & (self.upper > self.lower)).any():
+            lo = np.where(self.grid, x, self.lower)
+            up = np.where(self.grid, x, self.upper)
+            res = polish(self.network, x, self.t, lo, up)
+            if res.objective < value:
+                x, value = np.clip(res.x, lo, up), float(self.objective(res.x[None])[0])
+        self.x, self.incumbent = np.asarray(x, dtype=np.float64).copy(), float(value)
+        return True
+
+    # -- the search -------------------------------------------------------------------------
+    def start(self, starts: list[np.ndarray]) -> None:
+        """Root node, seeded incumbents (the box centre and any given designs)."""
+        lo, up = self.lower[None], self.upper[None]
+        cands = [self.snap(((self.lower + self.upper) / 2)[None], lo, up)]
+        for x in starts:
+            cands.append(self.snap(np.asarray(x, dtype=np.float64).reshape(1, -1), lo, up))
+        X = np.vstack(cands)
+        vals = self.objective(X)
+        i = int(np.argmin(vals))
+        self.offer(X[i], float(vals[i]))
+        root = self.new_node(-1, 0, self.lower.copy(), self.upper.copy())
+        self.evaluate([root], [None])
+
+    def step(self, deadline: float) -> None:
+        """Pop up to ``batch`` open boxes, split them and bound the children."""
+        parents: list[tuple[Node, dict]] = []
+        while self.heap and len(parents) < self.batch:
+            b, _, nid = heapq.heappop(self.heap)
+            node, data = self.open.pop(nid)
+            if b >= self.incumbent - self.tol():
+                self.close(node, "pruned")
+                continue
+            parents.append((node, data))
+        if not parents:
+            return
+        kids, infos = [], []
+        for node, data in parents:
+            dim, left_up, right_lo = self.branch(node, data)
+            node.status, node.split_dim, node.split_value = "branched", dim, left_up
+            lu = node.upper.copy()
+            lu[dim] = left_up
+            rl = node.lower.copy()
+            rl[dim] = right_lo
+            for lo, up in ((node.lower.copy(), lu), (rl, node.upper.copy())):
+                kids.append(self.new_node(node.id, node.depth + 1, lo, up))
+                infos.append(data | {"parent_bound": node.bound})
+        self.evaluate(kids, infos, deadline)
+
+    def branch(self, node: Node, data: dict) -> tuple[int, float, float]:
+        r"""Split dimension by :math:`|\lambda_i| (u_i - l_i)` (widest relative width if all 0)."""
+        lo, up = node.lower, node.upper
+        free = self.free(lo[None], up[None])[0]
+        if data.get("grid_only"):
+            free &= self.grid
+        w = up - lo
+        rel = np.where(free, w / self.root_width, -1.0)
+        score = np.where(free, np.abs(data["lam"]) * w, -1.0)
+        if self.branching == "widest" or score.max() <= 0.0:
+            score = rel
+        d = int(np.argmax(score))
+        if self.branching == "hybrid" and rel[d] * self.ratio < rel.max():
+            d = int(np.argmax(rel))
+        if self.grid[d]:
+            k_lo = np.round((lo[d] - self.origin[d]) / self.steps[d])
+            k_up = np.round((up[d] - self.origin[d]) / self.steps[d])
+            k = np.floor((k_lo + k_up) / 2)
+            return (
+                d,
+                float(self.origin[d] + k * self.steps[d]),
+                float(self.origin[d] + (k + 1) * self.steps[d]),
+            )
+        mid = 0.5 * (lo[d] + up[d])
+        return d, float(mid), float(mid)
+
+    def evaluate(self, nodes: list[Node], infos: list, deadline: float = np.inf) -> None:
+        """Bound, seed incumbents from and classify a batch of new nodes."""
+        lo = np.stack([n.lower for n in nodes])
+        up = np.stack([n.upper for n in nodes])
+        npts = self.grid_points(lo, up)
+        exact = npts <= ENUMERATE_POINTS
+        for i in np.flatnonzero(exact):
+            self.enumerate(nodes[i], infos[i])
+        rest = np.flatnonzero(~exact)
+        if rest.size:
+            self.bound_nodes([nodes[i] for i in rest], [infos[i] for i in rest], deadline)
+
+    def enumerate(self, node: Node, info) -> None:
+        axes = []
+        for d in range(node.lower.size):
+            if self.grid[d] and node.upper[d] > node.lower[d]:
+                k = int(round((node.upper[d] - node.lower[d]) / self.steps[d]))
+                axes.append(node.lower[d] + self.steps[d] * np.arange(k + 1))
+            else:
+                axes.append(np.array([node.lower[d]]))
+        X = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
+        X = self.snap(X, node.lower[None], node.upper[None])
+        vals = self.objective(X)
+        i = int(np.argmin(vals))
+        node.best_x, node.best_value = X[i], float(vals[i])
+        node.bound, node.seconds = float(vals[i]), self.seconds()
+        self.offer(X[i], float(vals[i]), do_polish=False)
+        self.close(node, "point")
+
+    def bound_nodes(self, nodes: list[Node], infos: list, deadline: float) -> None:
+        B = len(nodes)
+        lo = np.stack([n.lower for n in nodes])
+        up = np.stack([n.upper for n in nodes])
+        xl = torch.as_tensor(lo, dtype=DTYPE)
+        xu = torch.as_tensor(up, dtype=DTYPE)
+        prior = None
+        n_relu = self.net.num_layers - 1
+        if all(info is not None and "prior" in info for info in infos):
+            prior = tuple(
+                [torch.stack([info["prior"][side][k] for info in infos]) for k in range(n_relu)]
+                for side in (0, 1)
+            )
+        with torch.no_grad():
+            lb = layer_bounds(self.net, xl, xu, prior=prior)
+        centre = self.snap(0.5 * (lo + up), lo, up)
+        if all(info is not None for info in infos):
+            s0 = torch.stack([info["s"] for info in infos])
+        else:
+            with torch.no_grad():
+                s0 = torch.sign(self.net.forward(torch.as_tensor(centre, dtype=DTYPE)) - self.tt)
+        alpha0 = None
+        if all(info is not None and "alpha" in info for info in infos):
+            alpha0 = [torch.stack([info["alpha"][k] for info in infos]) for k in range(n_relu)]
+        ob = objective_bound(
+            self.net, lb, xl, xu, self.tt, s0, steps=self.bound_steps, lr=self.lr, alpha0=alpha0
+        )
+        corner = self.snap(ob.corner.numpy().copy(), lo, up)
+        X = np.vstack([centre, corner])
+        vals = self.objective(X).reshape(2, B)
+        pick = np.argmin(vals, axis=0)
+        bounds = np.maximum(ob.value.numpy(), 0.0)
+        unstable = lb.unstable().numpy()
+        lam = ob.lam.numpy()
+        now = self.seconds()
+        for i, node in enumerate(nodes):
+            node.best_x = X[pick[i] * B + i]
+            node.best_value = float(vals[pick[i], i])
+            pb = infos[i]["parent_bound"] if infos[i] is not None else 0.0
+            node.bound = max(float(bounds[i]), pb)
+            node.unstable = int(unstable[i])
+            node.seconds = now
+        best = int(np.argmin([n.best_value for n in nodes]))
+        self.offer(nodes[best].best_x, nodes[best].best_value)
+        free = self.free(lo, up)
+        for i, node in enumerate(nodes):
+            if node.bound >= self.incumbent - self.tol():
+                self.close(node, "pruned")
+                continue
+            data = {
+                "s": ob.s[i],
+                "alpha": [a[i] for a in ob.alpha],
+                "lam": lam[i],
+                "prior": ([t[i] for t in lb.lower], [t[i] for t in lb.upper]),
+            }
+            if node.unstable == 0 and time.perf_counter() < deadline:
+                grid_free = bool((free[i] & self.grid).any())
+                pattern = [(t[i] >= 0).numpy() for t in lb.lower]
+                sol = solve_piece(self.network, pattern, self.t, node.lower, node.upper)
+                if sol is not None:
+                    x, val = sol
+                    lp_bound = max(val - LP_SLACK * (1.0 + abs(val)), 0.0)
+                    node.bound = max(node.bound, lp_bound)
+                    x = self.snap(x[None], node.lower[None], node.upper[None])[0]
+                    val = float(self.objective(x[None])[0])
+                    if val < node.best_value:
+                        node.best_x, node.best_value = x, val
+                    self.offer(x, val)
+                    if not grid_free:
+                        self.close(node, "piece")
+                        continue
+                    data["grid_only"] = True
+                    if node.bound >= self.incumbent - self.tol():
+                        self.close(node, "pruned")
+                        continue
+            self.push(node, data)
+
+    def push(self, node: Node, data: dict) -> None:
+        node.status = "open"
+        self.open[node.id] = (node, data)
+        heapq.heappush(self.heap, (node.bound, next(self._tick), node.id))
+
+    def open_nodes(self) -> list[Node]:
+        return [n for n, _ in self.open.values()]

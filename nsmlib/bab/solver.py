@@ -1,0 +1,319 @@
+r"""The entry point :func:`branch_and_bound` and its result :class:`BabResult`.
+
+Several targets :math:`t^1, \dots, t^k` without a selection constraint are independent
+problems, :math:`\min \sum_j \|F(x^j) - t^j\|_1 = \sum_j \min \|F(x^j) - t^j\|_1`: each is
+searched in turn (the time left is shared among the targets still to go) and the objectives and
+bounds are summed.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from nsmlib.bab.crown import TorchNet
+from nsmlib.bab.search import Search
+from nsmlib.bab.tree import Tree
+from nsmlib.design import DesignSpace, InfeasibleDesignError
+from nsmlib.errors import DimensionError, InputError
+from nsmlib.solvers.highs import ABS_GAP, TracePoint, relative_gap
+
+
+class UnsupportedByBab(InputError):
+    """The design space holds a constraint that the input-splitting search cannot handle;
+    the message names it (solve with the MILP instead)."""
+
+
+@dataclass
+class BabResult:
+    r"""The answer of :func:`branch_and_bound`.
+
+    Attributes
+    ----------
+    status
+        ``optimal`` (gap within tolerance), ``time_limit`` (time or node limit),
+        ``interrupted`` (``stop`` was set) or ``infeasible``.
+    x
+        Best designs ``(k, n)`` (``None`` when infeasible).
+    objective
+        :math:`\sum_j \|F(x^j) - t^j\|_1`, re-simulated in float64 by ``network.forward``.
+    bound
+        Certified lower bound (:math:`\ge 0`) of the optimum.
+    gap
+        :func:`nsmlib.solvers.highs.relative_gap` of ``objective`` and ``bound``.
+    nodes
+        Boxes bounded.
+    seconds
+        Wall time.
+    trace
+        Every improvement of incumbent or bound.
+    tree
+        The :class:`~nsmlib.bab.tree.Tree` (``None`` with ``record_tree=False``).
+    message
+        What stopped the search.
+    """
+
+    status: str
+    x: np.ndarray | None
+    objective: float
+    bound: float
+    gap: float
+    nodes: int
+    seconds: float
+    trace: list[TracePoint] = field(default_factory=list)
+    tree: Tree | None = None
+    message: str = ""
+
+    @property
+    def certified(self) -> bool:
+        return self.status == "optimal"
+
+
+def check_supported(space: DesignSpace) -> None:
+    """Raise :class:`UnsupportedByBab` naming the first constraint beyond box, fixed and grid."""
+    unsupported = {
+        "select": space.select is not None,
+        "total": space.total is not None,
+        "A_ub": space.A_ub is not None,
+        "A_eq": space.A_eq is not None,
+    }
+    for name, present in unsupported.items():
+        if present:
+            raise UnsupportedByBab(
+                f"branch-and-bound handles boxes, fixed inputs and grids; {name!r} needs the MILP"
+            )
+
+
+def _targets(network, targets) -> np.ndarray:
+    t = np.atleast_2d(np.asarray(targets, dtype=np.float64))
+    if t.ndim != 2 or t.shape[1] != network.output_size:
+        raise DimensionError(
+            f"targets have shape {np.shape(targets)} but the network has "
+            f"{network.output_size} outputs"
+        )
+    if not np.all(np.isfinite(t)):
+        raise InputError("the target holds NaN or infinite values")
+    return t
+
+
+def _starts(start, k: int, n: int) -> list[list[np.ndarray]]:
+    if start is None:
+        return [[] for _ in range(k)]
+    s = np.asarray(start, dtype=np.float64)
+    if s.ndim == 1:
+        s = np.broadcast_to(s, (k, n)) if s.size == n else s.reshape(-1, n)
+    if s.shape != (k, n):
+        raise DimensionError(f"start has shape {np.shape(start)}, expected ({k}, {n})")
+    return [[s[j]] for j in range(k)]
+
+
+def branch_and_bound(
+    network,
+    targets,
+    space: DesignSpace,
+    *,
+    time_limit: float = 60.0,
+    mip_gap: float = 1e-4,
+    abs_gap: float = ABS_GAP,
+    start=None,
+    on_progress: Callable[[TracePoint], None] | None = None,
+    stop: threading.Event | None = None,
+    seed: int = 0,
+    batch: int = 64,
+    max_nodes: int | None = None,
+    record_tree: bool = True,
+    threads: int = 1,
+    inject: Callable[[], np.ndarray | None] | None = None,
+) -> BabResult:
+    r"""Certified :math:`\min_{x \in \mathcal X} \|F(x) - t\|_1` by input-splitting
+    branch-and-bound with CROWN bounds (see :mod:`nsmlib.bab`).
+
+    Parameters
+    ----------
+    network
+        A :class:`~nsmlib.network.NetworkDefinition`.
+    targets
+        ``(k, outputs)`` (a single ``(outputs,)`` target is one row).
+    space
+        A :class:`~nsmlib.design.DesignSpace` with only a box, fixed inputs and grids;
+        anything else raises :class:`UnsupportedByBab`.
+    time_limit
+        Wall seconds, checked between batches.
+    mip_gap, abs_gap
+        The search stops when incumbent minus bound is within
+        :math:`\max(\epsilon_{abs}, \epsilon_{rel} |f^*|)`.
+    start
+        Optional designs ``(k, n)`` offered as first incumbents.
+    on_progress
+        Called with a :class:`~nsmlib.solvers.highs.TracePoint` (``source="bab"``) whenever the
+        summed incumbent or bound improves.
+    stop
+        A ``threading.Event``; once set the search returns its best design and bound.
+    seed
+        Unused by the deterministic search; kept for the common solver signature.
+    batch
+        Boxes split per batch (each gives two children, bounded together).
+    max_nodes
+        Stop after this many nodes (status ``time_limit``).
+    record_tree
+        Keep every node in :attr:`BabResult.tree`.
+    threads
+        torch threads during the search.
+    inject
+        Asked between batches for designs ``(k, n)`` found elsewhere (the neural adjoint of
+        :mod:`nsmlib.hybrid`), or ``None``; each that improves a target's incumbent is taken,
+        and the trace records it with source ``adjoint``.
+    """
+    t0 = time.perf_counter()
+    deadline = t0 + float(time_limit)
+    if time_limit <= 0:
+        raise InputError("time limit must be positive")
+    check_supported(space)
+    if space.n != network.input_size:
+        raise DimensionError(
+            f"design space has {space.n} inputs but the network takes {network.input_size}"
+        )
+    T = _targets(network, targets)
+    k, n = T.shape[0], space.n
+    starts = _starts(start, k, n)
+    tree = Tree() if record_tree else None
+    try:
+        space.check_feasible()
+    except InfeasibleDesignError as exc:
+        return BabResult("infeasible", None, np.inf, np.inf, np.inf, 0, 0.0, [], tree, str(exc))
+    lo, up = space.bound_box()
+    steps = space.steps.copy()
+    for i in space.fixed:
+        steps[i] = 0.0
+    old_threads = torch.get_num_threads()
+    torch.set_num_threads(max(int(threads or 1), 1))
+    try:
+        net = TorchNet(network)
+        searches = [
+            Search(
+                net,
+                T[j],
+                lo,
+                up,
+                space.lower,
+                steps,
+                mip_gap=mip_gap,
+                abs_gap=abs_gap / k,
+                batch=batch,
+                t0=t0,
+                tree=tree,
+                target_index=j,
+            )
+            for j in range(k)
+        ]
+        trace: list[TracePoint] = []
+        last = [np.inf, -np.inf]
+
+        def totals() -> tuple[float, float, int]:
+            inc = float(sum(s.incumbent for s in searches))
+            bnd = float(sum(s.bound() for s in searches))
+            return inc, bnd, int(sum(s.nodes for s in searches))
+
+        def report(source: str = "bab") -> None:
+            inc, bnd, nodes = totals()
+            if inc < last[0] or bnd > last[1]:
+                last[0], last[1] = min(inc, last[0]), max(bnd, last[1])
+                pt = TracePoint(time.perf_counter() - t0, inc, bnd, source, nodes)
+                trace.append(pt)
+                if on_progress is not None:
+                    on_progress(pt)
+
+        def take_injected() -> None:
+            try:
+                got = inject()
+            except Exception:  # a broken source must not kill the search
+                return
+            if got is None:
+                return
+            xs = np.atleast_2d(np.asarray(got, dtype=np.float64))
+            if xs.shape != (k, n):
+                return
+            values = np.abs(network.forward(xs) - T).sum(axis=1)
+            took = False
+            for j, srch in enumerate(searches):
+                if space.contains(xs[j]):
+                    took |= bool(srch.offer(xs[j], float(values[j]), do_polish=False))
+            if took:
+                report("adjoint")
+
+        for j, s in enumerate(searches):
+            s.start(starts[j])
+        report()
+        reason = ""
+        for j, s in enumerate(searches):
+            now = time.perf_counter()
+            my_deadline = now + (deadline - now) / (k - j)
+            while s.heap and not s.certified():
+                now = time.perf_counter()
+                if stop is not None and stop.is_set():
+                    reason = "stopped"
+                    break
+                if now >= my_deadline:
+                    if now >= deadline:
+                        reason = "time limit"
+                    break
+                if max_nodes is not None and totals()[2] >= max_nodes:
+                    reason = "node limit"
+                    break
+                if inject is not None:
+                    take_injected()
+                s.step(my_deadline)
+                report()
+            if reason:
+                break
+        report()
+    finally:
+        torch.set_num_threads(old_threads)
+    return _result(network, T, searches, tree, trace, reason, abs_gap, t0)
+
+
+def _result(network, T, searches, tree, trace, reason, abs_gap, t0) -> BabResult:
+    for s in searches:  # whatever is left open stays open in the tree
+        for node in s.open_nodes():
+            node.status = "open"
+    if any(s.x is None for s in searches):
+        return BabResult(
+            "infeasible", None, np.inf, 0.0, np.inf, 0, time.perf_counter() - t0, trace, tree,
+            "no design was found",
+        )  # fmt: skip
+    X = np.stack([s.x for s in searches])
+    objective = float(np.abs(network.forward(X) - T).sum())
+    bound = min(float(sum(s.bound() for s in searches)), objective)
+    done = all(s.certified() for s in searches)
+    if done:
+        status, message = "optimal", "certified: gap within tolerance"
+    elif reason == "stopped":
+        status, message = "interrupted", "stopped from outside"
+    else:
+        status = "time_limit"
+        message = "node limit reached" if reason == "node limit" else "time limit reached"
+    return BabResult(
+        status,
+        X,
+        objective,
+        max(bound, 0.0),
+        relative_gap(objective, bound, abs_gap),
+        int(sum(s.nodes for s in searches)),
+        time.perf_counter() - t0,
+        trace,
+        tree,
+        message,
+    )
+
+
+def solve_box(network, target, lower=0.0, upper=1.0, **kw) -> BabResult:
+    """:func:`branch_and_bound` on the box ``[lower, upper]`` (for notebooks); ``kw`` takes
+    the design keywords ``grid`` and ``fixed`` and the solver's keywords."""
+    design = {key: kw.pop(key) for key in ("grid", "fixed") if key in kw}
+    space = DesignSpace.create(network.input_size, lower, upper, **design)
+    return branch_and_bound(network, target, space, **kw)

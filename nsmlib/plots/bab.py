@@ -1,0 +1,258 @@
+r"""Plotly figures of a branch-and-bound search (:mod:`nsmlib.bab`).
+
+- :func:`plot_tree`: the search tree, one marker per box, by depth, coloured by what became of
+  the box (branched, pruned, a linear piece solved by LP, ...);
+- :func:`plot_boxes_2d`: the leaf boxes of a two-input search over the objective
+  :math:`\|F(x) - t\|_1` or over the network's linear regions (:mod:`nsmlib.plots.regions`);
+- :func:`plot_unstable_by_depth`: how many ReLUs stay unstable as the boxes shrink;
+- :func:`plot_bab_progress`: incumbent and bound against time
+  (:func:`nsmlib.plots.results.gap_trace`) with the node count.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import plotly.graph_objects as go
+
+from nsmlib.errors import DimensionError
+
+STATUS_COLOURS = {
+    "branched": "#7f7f7f",
+    "pruned": "#2ca02c",
+    "piece": "#1f77b4",
+    "point": "#9467bd",
+    "infeasible": "#8c564b",
+    "open": "#d62728",
+}
+
+__all__ = [
+    "STATUS_COLOURS",
+    "plot_bab_progress",
+    "plot_boxes_2d",
+    "plot_tree",
+    "plot_unstable_by_depth",
+    "tree_layout",
+]
+
+
+def _box_text(node) -> str:
+    box = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(node.lower, node.upper, strict=True))
+    split = "" if node.split_dim < 0 else f"<br>split x{node.split_dim} at {node.split_value:.4g}"
+    return (
+        f"node {node.id} ({node.status}), depth {node.depth}<br>bound {node.bound:.6g}"
+        f"<br>best {node.best_value:.6g}<br>unstable ReLUs {node.unstable}<br>box {box}{split}"
+    )
+
+
+def tree_layout(tree, max_nodes: int = 500) -> dict[int, tuple[float, int]]:
+    """``{id: (x, depth)}`` for the first ``max_nodes`` nodes: leaves one unit apart in
+    depth-first order, each parent centred over its children."""
+    keep = {n.id for n in tree.nodes[:max_nodes]}
+    kids: dict[int, list[int]] = {}
+    for n in tree.nodes[:max_nodes]:
+        kids.setdefault(n.parent, []).append(n.id)
+    pos: dict[int, tuple[float, int]] = {}
+    nxt = 0.0
+    roots = [n.id for n in tree.nodes[:max_nodes] if n.parent not in keep]
+    stack = [(r, False) for r in reversed(roots)]
+    while stack:
+        i, done = stack.pop()
+        children = kids.get(i, [])
+        if not children:
+            pos[i] = (nxt, tree.nodes[i].depth)
+            nxt += 1.0
+        elif done:
+            xs = [pos[c][0] for c in children]
+            pos[i] = (0.5 * (min(xs) + max(xs)), tree.nodes[i].depth)
+        else:
+            stack.append((i, True))
+            stack.extend((c, False) for c in reversed(children))
+    return pos
+
+
+def plot_tree(tree, max_nodes: int = 500, title: str | None = None) -> go.Figure:
+    """The search tree (its first ``max_nodes`` nodes), depth downwards.
+
+    Parameters
+    ----------
+    tree
+        A :class:`~nsmlib.bab.tree.Tree`.
+    max_nodes
+        Nodes drawn (by id: the first boxes bounded, a connected top of the tree).
+    title
+        Figure title.
+    """
+    pos = tree_layout(tree, max_nodes)
+    ex, ey = [], []
+    for i, (x, d) in pos.items():
+        p = tree.nodes[i].parent
+        if p in pos:
+            ex += [pos[p][0], x, None]
+            ey += [-pos[p][1], -d, None]
+    fig = go.Figure(
+        go.Scatter(
+            x=ex,
+            y=ey,
+            mode="lines",
+            line={"color": "#bbbbbb", "width": 1},
+            hoverinfo="skip",
+            showlegend=False,
+        )  # fmt: skip
+    )
+    for status, colour in STATUS_COLOURS.items():
+        ids = [i for i in pos if tree.nodes[i].status == status]
+        if not ids:
+            continue
+        fig.add_trace(
+            go.Scatter(
+                x=[pos[i][0] for i in ids],
+                y=[-pos[i][1] for i in ids],
+                mode="markers",
+                marker={"color": colour, "size": 7},
+                name=f"{status} ({len(ids)})",
+                text=[_box_text(tree.nodes[i]) for i in ids],
+                hovertemplate="%{text}<extra></extra>",
+            )
+        )
+    shown = len(pos)
+    fig.update_layout(
+        title=title or f"branch-and-bound tree ({shown} of {len(tree)} nodes)",
+        xaxis={"visible": False},
+        yaxis_title="depth",
+        template="plotly_white",
+        height=480,
+        legend={"orientation": "h", "y": -0.1},
+    )
+    fig.update_yaxes(tickvals=sorted({-d for _, d in pos.values()}),
+                     ticktext=[str(-v) for v in sorted({-d for _, d in pos.values()})])  # fmt: skip
+    return fig
+
+
+def plot_boxes_2d(
+    tree,
+    network,
+    target,
+    lower,
+    upper,
+    background: str = "objective",
+    resolution: int = 160,
+    max_boxes: int = 5000,
+    title: str | None = None,
+) -> go.Figure:
+    """The leaf boxes of a two-input search drawn over the objective or the linear regions.
+
+    Parameters
+    ----------
+    tree
+        A :class:`~nsmlib.bab.tree.Tree` of a search on ``network`` (first target).
+    network, target, lower, upper
+        The problem searched.
+    background
+        ``"objective"`` (:func:`~nsmlib.plots.regions.plot_objective_2d`) or ``"regions"``
+        (:func:`~nsmlib.plots.regions.plot_regions_2d`).
+    resolution
+        Grid cells per side of the background.
+    max_boxes
+        Leaves drawn at most.
+    """
+    from nsmlib.plots.regions import plot_objective_2d, plot_regions_2d, region_grid
+
+    if network.input_size != 2:
+        raise DimensionError(
+            f"plot_boxes_2d needs two inputs, the network has {network.input_size}"
+        )
+    grid = region_grid(network, lower, upper, resolution)
+    if background == "regions":
+        fig = plot_regions_2d(grid)
+    else:
+        fig = plot_objective_2d(grid, np.asarray(target, dtype=float).reshape(-1))
+    leaves = [n for n in tree.leaves() if n.target == 0][:max_boxes]
+    for status, colour in STATUS_COLOURS.items():
+        xs, ys = [], []
+        for n in leaves:
+            if n.status != status:
+                continue
+            (a, c), (b, d) = n.lower, n.upper
+            xs += [a, b, b, a, a, None]
+            ys += [c, c, d, d, c, None]
+        if xs:
+            count = sum(n.status == status for n in leaves)
+            fig.add_trace(
+                go.Scatter(
+                    x=xs,
+                    y=ys,
+                    mode="lines",
+                    line={"color": colour, "width": 1},
+                    name=f"{status} boxes ({count})",
+                    hoverinfo="skip",
+                )  # fmt: skip
+            )
+    best = [n for n in leaves if n.best_x is not None]
+    if best:
+        b = min(best, key=lambda n: n.best_value)
+        fig.add_trace(
+            go.Scatter(
+                x=[b.best_x[0]],
+                y=[b.best_x[1]],
+                mode="markers",
+                name="best design",
+                marker={
+                    "symbol": "star",
+                    "size": 14,
+                    "color": "white",
+                    "line": {"color": "black", "width": 1},
+                },
+            )  # fmt: skip
+        )
+    fig.update_layout(title=title or f"{len(leaves)} leaf boxes of the search")
+    return fig
+
+
+def plot_unstable_by_depth(tree, title: str | None = None) -> go.Figure:
+    """Unstable ReLUs of each bounded box against its depth (one box plot per depth)."""
+    nodes = [n for n in tree.nodes if n.status not in ("point",)]
+    depth = np.array([n.depth for n in nodes])
+    unstable = np.array([n.unstable for n in nodes])
+    fig = go.Figure(
+        go.Box(x=depth, y=unstable, name="unstable ReLUs", boxpoints=False, marker_color="#d62728")
+    )
+    if depth.size:
+        levels = np.unique(depth)
+        fig.add_trace(
+            go.Scatter(
+                x=levels,
+                y=[float(np.median(unstable[depth == d])) for d in levels],
+                mode="lines",
+                name="median",
+                line={"color": "black"},
+            )  # fmt: skip
+        )
+    fig.update_layout(
+        title=title or "unstable ReLUs as the boxes shrink",
+        xaxis_title="depth (each level halves one input's width)",
+        yaxis_title="unstable ReLUs",
+        template="plotly_white",
+        height=380,
+    )
+    return fig
+
+
+def plot_bab_progress(trace, title: str | None = None) -> go.Figure:
+    """Incumbent and certified bound against seconds, with the node count on a second axis."""
+    from nsmlib.plots.results import gap_trace
+
+    fig = gap_trace(trace, title=title)
+    pts = list(getattr(trace, "trace", trace) or [])
+    if pts:
+        fig.add_trace(
+            go.Scatter(
+                x=[p.seconds for p in pts],
+                y=[p.nodes for p in pts],
+                name="nodes",
+                mode="lines",
+                line={"color": "#7f7f7f", "dash": "dot"},
+                yaxis="y2",
+            )  # fmt: skip
+        )
+        fig.update_layout(yaxis2={"title": "nodes", "overlaying": "y", "side": "right"})
+    return fig
