@@ -6,14 +6,15 @@ STAMP := $(VENV)/.installed
 PORT ?= 8866
 CONSTRAINTS := requirements/constraints.txt
 
-.PHONY: help venv app test test-fast lab lint fix bench surrogates lock clean
+.PHONY: help venv app test test-fast lab lint fix bench bench-quick bench-deps surrogates lock clean
 
 help:
 	@echo "make app     serve the workbench apps with voila on http://localhost:$(PORT)"
 	@echo "make test    run the whole test suite (notebooks and browser tests included)"
 	@echo "make lab     open the notebooks in JupyterLab"
 	@echo "make lint    ruff check + format check;  make fix: apply formatting, strip notebooks"
-	@echo "make bench   run the benchmarks (by hand, never part of make test)"
+	@echo "make bench   run the benchmark suite and the core benchmark (by hand, never in make test)"
+	@echo "make bench-quick   a short benchmark suite (1 target per kind, 10 s limits)"
 
 $(STAMP): pyproject.toml $(CONSTRAINTS)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -45,8 +46,16 @@ fix: $(STAMP)
 	$(BIN)/ruff check --fix .
 	$(BIN)/nbstripout notebooks/*.ipynb apps/*.ipynb
 
-bench: $(STAMP)
+bench-deps: $(STAMP)
+	$(BIN)/python -m pip install -q -c $(CONSTRAINTS) -r requirements/bench.txt
+
+# BENCH_ARGS passes options through, e.g. make bench BENCH_ARGS="--long"
+bench: bench-deps
+	$(BIN)/python benchmarks/suite.py $(BENCH_ARGS)
 	$(BIN)/python benchmarks/run.py
+
+bench-quick: bench-deps
+	$(BIN)/python benchmarks/suite.py --quick $(BENCH_ARGS)
 
 surrogates: $(STAMP)
 	$(BIN)/python -m nsmlib.surrogates.build

@@ -20,7 +20,11 @@ def to_onnx(network, path: str | Path | None = None, opset: int = 17):
         inits.append(numpy_helper.from_array(layer.weight.astype(np.float32), w))
         inits.append(numpy_helper.from_array(layer.bias.astype(np.float32), b))
         out = "y" if i == len(network.layers) - 1 else f"a{i}"
-        nodes.append(helper.make_node("Gemm", [current, w, b], [out], transB=1, name=f"gemm{i}"))
+        nodes.append(
+            helper.make_node(
+                "Gemm", [current, w, b], [out], alpha=1.0, beta=1.0, transB=1, name=f"gemm{i}"
+            )
+        )
         current = out
         if layer.activation == "relu":
             nodes.append(helper.make_node("Relu", [current], [f"h{i}"], name=f"relu{i}"))
