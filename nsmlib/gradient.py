@@ -51,6 +51,8 @@ def gradient_search(
     """
     import torch
 
+    from nsmlib.adam import Adam
+
     t0 = time.perf_counter()
     lo = np.array(lower, dtype=np.float64)  # copies: torch wants writable arrays
     up = np.array(upper, dtype=np.float64)
@@ -63,7 +65,7 @@ def gradient_search(
     u = torch.rand(starts, network.input_size, generator=gen, dtype=torch.float32)
     u[0] = 0.5  # the box centre is always one start
     u.requires_grad_(True)
-    opt = torch.optim.Adam([u], lr=lr)
+    opt = Adam([u], lr=lr)
     best = np.inf
     best_u = u.detach()[0].clone()
     stale = 0

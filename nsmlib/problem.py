@@ -46,6 +46,8 @@ from nsmlib.start import starting_designs
 METHODS = ("auto", "milp", "bab", "enumeration")
 BAB_MAX_INPUTS = 8
 """``method="auto"`` picks the branch-and-bound when at most this many inputs are free."""
+BAB_START_BUDGET = 1.0
+"""Seconds of gradient search for the branch-and-bound's starting design."""
 
 
 def check_targets(network, target) -> np.ndarray:
@@ -461,7 +463,9 @@ class InverseProblem:
     ) -> InversionResult:
         xs0 = None
         if isinstance(start, str) and start == "gradient":
-            budget = max(0.05, min(2.0, 0.1 * time_limit))
+            # short: the search finds its own incumbents; the start matters for reachable
+            # targets, where a polished gradient design is exact and certifies at once
+            budget = max(0.05, min(BAB_START_BUDGET, 0.1 * time_limit))
             xs0, obj0 = self.starting_design(seed=seed, budget=budget)
             if xs0 is not None:
                 emit(TracePoint(time.perf_counter() - t0, obj0, -np.inf, "gradient"))

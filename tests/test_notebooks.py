@@ -60,6 +60,19 @@ QUICK: dict[str, dict] = {
         "TIME_LIMIT": 8.0,
         "N_SAMPLES": 3000,
     },
+    "08-gradient-vs-milp.ipynb": {
+        "N_GRAY": 2,
+        "NA_STARTS": 16,
+        "NA_MAX_ITER": 300,
+        "TANDEM_SAMPLES": 1024,
+        "TANDEM_EPOCHS": 40,
+        "TIME_LIMIT": 4.0,
+    },
+    "09-the-hybrid.ipynb": {
+        "GRAY_LEVELS": [0.45],
+        "TIME_LIMIT": 15.0,
+        "TIME_LIMIT_REACHABLE": 12.0,
+    },
 }
 """Parameters that keep each notebook's test run short (file name -> papermill parameters)."""
 

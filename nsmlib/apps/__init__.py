@@ -2,6 +2,10 @@
 
 * :class:`~nsmlib.apps.inversion.InversionApp` (``apps/01-inversion.ipynb``): pick a shipped
   surrogate, set a target, solve and certify the inverse design.
+* :class:`~nsmlib.apps.selection.SelectionApp` (``apps/02-material-selection.ipynb``): choose
+  at most D of K inks for several targets at once.
+* :class:`~nsmlib.apps.gapwatch.GapWatchApp` (``apps/03-gap-watch.ipynb``): watch the incumbent
+  and the bound of the MILP alone, the NA + MILP hybrid or the branch-and-bound close live.
 
 Apps load lazily (``from nsmlib.apps import InversionApp`` imports only that app's module).
 """
@@ -11,7 +15,11 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-_APPS = {"InversionApp": "nsmlib.apps.inversion"}
+_APPS = {
+    "InversionApp": "nsmlib.apps.inversion",
+    "SelectionApp": "nsmlib.apps.selection",
+    "GapWatchApp": "nsmlib.apps.gapwatch",
+}
 
 __all__ = sorted(_APPS)
 

@@ -37,6 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from nsmlib.adam import Adam as _Adam
+
 DTYPE = torch.float64
 
 
@@ -262,25 +264,6 @@ def _final_pass(net, s, alphas, fixed, t, xl, xu):
     const = (s * (net.b[-1] - t)).sum(-1, keepdim=True)
     lam_x, const = backward(net, lam, const, relax, top)
     return concretise(lam_x, const, xl, xu)[:, 0], lam_x[:, 0, :]
-
-
-class _Adam:
-    """Adam ascent steps on a list of tensors, in place (torch.optim would import dynamo)."""
-
-    def __init__(self, params, lr, betas=(0.9, 0.999), eps=1e-8) -> None:
-        self.params, self.lr, self.betas, self.eps = params, lr, betas, eps
-        self.m = [torch.zeros_like(p) for p in params]
-        self.v = [torch.zeros_like(p) for p in params]
-        self.t = 0
-
-    def ascend(self, grads) -> None:
-        self.t += 1
-        b1, b2 = self.betas
-        c1, c2 = 1 - b1**self.t, 1 - b2**self.t
-        for p, g, m, v in zip(self.params, grads, self.m, self.v, strict=True):
-            m.mul_(b1).add_(g, alpha=1 - b1)
-            v.mul_(b2).addcmul_(g, g, value=1 - b2)
-            p.add_(self.lr * (m / c1) / ((v / c2).sqrt() + self.eps))
 
 
 def objective_bound(

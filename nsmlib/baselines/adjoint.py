@@ -35,6 +35,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from nsmlib.adam import Adam
 from nsmlib.design import DesignSpace, as_design_space
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.readers import read_network
@@ -135,7 +136,7 @@ def adjoint_search(
     span_t = torch.as_tensor(up - lo, dtype=torch.float32, device=dev)
     tt = torch.as_tensor(targets, dtype=torch.float32, device=dev)[:, None, :]
     u = torch.as_tensor(u0, dtype=torch.float32, device=dev).clone().requires_grad_(True)
-    opt = torch.optim.Adam([u], lr=lr)
+    opt = Adam([u], lr=lr)
     best_start = torch.full((k, S), float("inf"), device=dev)
     best_u = u.detach().clone()
     reported = np.full(k, np.inf)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nsmlib.adam import Adam
 from nsmlib.baselines.adjoint import baseline_result, torch_device
 from nsmlib.design import as_design_space
 from nsmlib.readers import read_network
@@ -120,7 +121,7 @@ def train_tandem(
         p.requires_grad_(False)
     lo_t = torch.as_tensor(lo, dtype=torch.float32, device=dev)
     span_t = torch.as_tensor(up - lo, dtype=torch.float32, device=dev)
-    opt = torch.optim.Adam(inverse.parameters(), lr=lr)
+    opt = Adam(inverse.parameters(), lr=lr)
     gen = torch.Generator().manual_seed(seed)
     epochs_iter = range(epochs)
     if progress:

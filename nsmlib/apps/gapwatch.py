@@ -1,0 +1,744 @@
+r"""App 3: watch the gap close, for the MILP alone, the hybrid or the branch-and-bound.
+
+Pick a shipped surrogate and a target (flat gray levels for reflectance surrogates, the
+surrogate's own prediction at a seeded random design, or that prediction perturbed out of
+reach), a mode and a time limit, press *Start*.  The solve runs off the widget thread through
+:meth:`nsmlib.problem.InverseProblem.start`; its progress events
+(:class:`~nsmlib.solvers.highs.TracePoint`) grow the incumbent and bound curves live, with
+every improving incumbent marked by who found it: HiGHS's own search (``milp``) or a
+neural-adjoint design handed to HiGHS during the solve (``adjoint``, the hybrid of
+:mod:`nsmlib.hybrid`).  *Stop* interrupts the solver; the best design so far is kept, with its
+bound and gap.  The finished (or stopped) solve shows the design in its box and the target
+against the re-simulated prediction.
+
+Modes: ``milp`` (HiGHS alone, ``method="milp"``), ``hybrid`` (HiGHS fed by the neural adjoint
+running in a second process) and, where :data:`nsmlib.problem.METHODS` has it, ``bab``
+(nsmlib's own branch-and-bound).  Every mode starts from scratch (``start=None``) unless the
+*gradient start* box is ticked, so the hybrid's head start is visible.
+
+The notebook ``apps/03-gap-watch.ipynb`` only creates and displays :class:`GapWatchApp`; the
+logic is tested without a browser::
+
+    app = GapWatchApp("demo-peaks-4")
+    app.set_target_preset("reachable", seed=0)
+    app.mode = "hybrid"
+    res = app.run(blocking=True)
+"""
+
+from __future__ import annotations
+
+import html
+import threading
+import time
+from typing import Any
+
+import ipywidgets as w
+import numpy as np
+import traitlets
+
+from nsmlib import problem as problem_module
+from nsmlib import surrogates
+from nsmlib.apps._figure import FigureMixin
+from nsmlib.apps._settings import (
+    FIG_HEIGHT,
+    FIG_WIDTH,
+    FIGURE_ACK_TIMEOUT_S,
+    _fmt,
+    _fmt_gap,
+    _kernel_loop,
+    _row,
+    _sync_figure_state,
+)
+from nsmlib.apps._targets import TargetMixin
+from nsmlib.plots import hybrid as hp
+from nsmlib.problem import InverseProblem
+from nsmlib.result import InversionResult
+from nsmlib.solvers.highs import TracePoint, relative_gap
+
+__all__ = ["GRAY_LEVELS", "MODES", "REDRAW_S", "GapWatchApp", "available_modes"]
+
+#: mode -> (label, solve options)
+MODES: dict[str, tuple[str, dict[str, Any]]] = {
+    "milp": ("MILP alone", {"method": "milp", "hybrid": False}),
+    "hybrid": ("hybrid (MILP + neural adjoint)", {"method": "milp", "hybrid": True}),
+    "bab": ("branch-and-bound", {"method": "bab", "hybrid": False}),
+}
+#: flat gray targets offered for reflectance surrogates
+GRAY_LEVELS = (0.2, 0.45, 0.7)
+#: seconds between two redraws while solving (at most 5 per second)
+REDRAW_S = 0.2
+#: std of the perturbation of the "unreachable" preset, relative to the output range
+NOISE = 0.15
+#: incumbent sources with a marker trace in the gap panel
+SOURCES = ("milp", "adjoint", "bab", "gradient", "polish")
+
+
+def available_modes() -> list[str]:
+    """The modes this nsmlib can run (``bab`` only where the problem module offers it)."""
+    return [m for m, (_, opts) in MODES.items() if opts["method"] in problem_module.METHODS]
+
+
+class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
+    """Start a solve and watch its incumbent and bound; the widget is :attr:`widget`.
+
+    Parameters
+    ----------
+    surrogate
+        Shipped surrogate selected first (default ``spectral-4ink`` when shipped).
+    time_limit
+        Initial time limit in seconds.
+    mode
+        Initial mode, one of :func:`available_modes`.
+    preset
+        Initial target preset (default: the middle gray for reflectance surrogates, else
+        ``reachable``); see :meth:`presets`.
+    seed
+        Seed of the random presets.
+    threads
+        HiGHS threads (1: the comparison of the modes is fair on one core).
+    bounds
+        Bound method of the MILP (see :class:`~nsmlib.problem.InverseProblem`).
+    gradient_start
+        Start from the gradient design instead of from scratch.
+
+    Attributes
+    ----------
+    mode : str
+        Trait, the selected mode (linked to the toggle).
+    running : bool
+        Trait, true while a solve runs.
+    state : str
+        Trait, ``"idle"``, ``"running"``, ``"done"`` or ``"error"``.
+    result : InversionResult or None
+        The last finished (or stopped) solve.
+    updates : int
+        Live redraws of the running (or last) solve.
+    """
+
+    mode = traitlets.Unicode("milp")
+    running = traitlets.Bool(False)
+    state = traitlets.Unicode("idle")
+    result = traitlets.Any(None, allow_none=True)
+
+    def __init__(
+        self,
+        surrogate: str | None = None,
+        time_limit: float = 20.0,
+        mode: str = "milp",
+        preset: str | None = None,
+        seed: int = 0,
+        threads: int | None = 1,
+        bounds: str = "auto",
+        gradient_start: bool = False,
+    ) -> None:
+        super().__init__()
+        names = surrogates.names()
+        if not names:
+            raise RuntimeError("no shipped surrogates found")
+        if surrogate is None:
+            surrogate = "spectral-4ink" if "spectral-4ink" in names else names[0]
+        if surrogate not in names:
+            raise ValueError(f"no shipped surrogate {surrogate!r}; choose one of {names}")
+        modes = available_modes()
+        if mode not in modes:
+            raise ValueError(f"unknown mode {mode!r}; choose one of {modes}")
+        self.threads = threads
+        self.bounds_method = bounds
+        self._defaults = {
+            "surrogate": surrogate,
+            "time_limit": float(time_limit),
+            "mode": mode,
+            "preset": preset,
+            "seed": int(seed),
+            "gradient_start": bool(gradient_start),
+        }
+        self._lock = threading.Lock()
+        self._render_lock = threading.RLock()
+        self._live: list[TracePoint] = []
+        self._handle: Any = None
+        self._ticker: threading.Thread | None = None
+        self._finished = threading.Event()
+        self._finished.set()
+        self._outcome_ready = threading.Event()
+        self._render_pending = False
+        self._direct = False
+        self._loop = _kernel_loop()
+        self._t_start = 0.0
+        self._run_mode = mode
+        self._run_limit = float(time_limit)
+        self._syncing = False
+        self._stopping = False
+        self.updates = 0
+        self.error: BaseException | None = None
+        self.preset_design: np.ndarray | None = None
+        self.sliders: list = []  # TargetMixin's; this app sets targets by preset only
+        self._target = np.zeros(0)
+        self._build_widgets(names, modes)
+        self.mode = mode
+        self.select_surrogate(surrogate, preset=preset)
+
+    # ------------------------------------------------------------------------------------------
+    # widgets
+    # ------------------------------------------------------------------------------------------
+    def _build_widgets(self, names: list[str], modes: list[str]) -> None:
+        d = self._defaults
+        self.surrogate_picker = w.Dropdown(
+            options=names, value=d["surrogate"], description="Surrogate"
+        )
+        self.surrogate_picker.layout = w.Layout(width="260px")
+        self.surrogate_picker.add_class("nsm-surrogate")
+        self.description = w.HTML(layout=w.Layout(margin="0 0 0 12px", flex="1 1 0%"))
+        self.description.add_class("nsm-description")
+        self.preset_picker = w.Dropdown(description="Target", layout=w.Layout(width="420px"))
+        self.preset_picker.add_class("nsm-preset")
+        self.seed_box = w.BoundedIntText(
+            value=d["seed"],
+            min=0,
+            max=2**31 - 1,
+            description="seed",
+            layout=w.Layout(width="150px"),
+            style={"description_width": "40px"},
+        )
+        self.seed_box.add_class("nsm-seed")
+        self.mode_toggle = w.ToggleButtons(
+            options=[(MODES[m][0], m) for m in modes],
+            value=d["mode"],
+            description="Mode",
+            style={"button_width": "auto"},
+        )
+        self.mode_toggle.add_class("nsm-mode")
+        self.gradient_box = w.Checkbox(
+            value=d["gradient_start"], description="gradient start", indent=False
+        )
+        self.gradient_box.add_class("nsm-gradient-start")
+        self.time_limit_slider = w.FloatSlider(
+            value=d["time_limit"],
+            min=1.0,
+            max=max(120.0, d["time_limit"]),
+            step=1.0,
+            description="time limit (s)",
+            readout_format=".0f",
+            continuous_update=False,
+            style={"description_width": "90px"},
+            layout=w.Layout(width="360px"),
+        )
+        self.time_limit_slider.add_class("nsm-time-limit")
+        self.start_button = w.Button(description="Start", button_style="primary", icon="play")
+        self.start_button.add_class("nsm-start")
+        self.stop_button = w.Button(
+            description="Stop",
+            button_style="danger",
+            icon="stop",
+            disabled=True,
+            tooltip="stop the solver; the best design so far is kept",
+        )
+        self.stop_button.add_class("nsm-stop")
+        self.reset_button = w.Button(description="Reset", icon="undo")
+        self.reset_button.add_class("nsm-reset")
+        self.status = w.HTML(layout=w.Layout(margin="6px 0 6px 0", min_height="24px"))
+        self.status.add_class("nsm-status")
+        self.figure_rebuilds = 0
+        self.figure = self._new_figure()
+        self._figure_box = w.Box([self.figure])
+        self.details = w.HTML(layout=w.Layout(margin="0 0 0 8px"))
+        self.details.add_class("nsm-details")
+
+        self.surrogate_picker.observe(self._on_surrogate_change, names="value")
+        self.preset_picker.observe(self._on_preset_change, names="value")
+        self.seed_box.observe(self._on_seed_change, names="value")
+        self.mode_toggle.observe(self._on_toggle, names="value")
+        self.start_button.on_click(lambda _b: self.run(blocking=False))
+        self.stop_button.on_click(lambda _b: self.stop())
+        self.reset_button.on_click(lambda _b: self.reset())
+        self._root = w.VBox(
+            [
+                w.HBox([self.surrogate_picker, self.description], layout=_row()),
+                w.HBox([self.preset_picker, self.seed_box], layout=_row()),
+                w.HBox([self.mode_toggle, self.gradient_box], layout=_row()),
+                w.HBox(
+                    [
+                        self.start_button,
+                        self.stop_button,
+                        self.reset_button,
+                        self.time_limit_slider,
+                    ],
+                    layout=_row(margin="8px 0 0 0"),
+                ),
+                self.status,
+                self._figure_box,
+                self.details,
+            ],
+            layout=w.Layout(width="100%"),
+        )
+        self._root.add_class("nsm-gapwatch-app")
+
+    @property
+    def widget(self) -> w.VBox:
+        """The whole app, ready to display."""
+        _sync_figure_state(self.figure)
+        return self._root
+
+    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
+        return self.widget._repr_mimebundle_(**kwargs)
+
+    def _new_figure(self, source: Any = None) -> Any:
+        """The one FigureWidget: the inversion dashboard plus one marker trace per source."""
+        import plotly.graph_objects as go
+
+        if source is None:
+            fig = hp.gapwatch_dashboard(
+                widget=True, sources=SOURCES, width=FIG_WIDTH, height=FIG_HEIGHT
+            )
+        else:
+            fig = go.FigureWidget(data=list(source.data), layout=source.layout)
+        fig.add_class("nsm-figure")
+        self._trace_index = {tr.name: i for i, tr in enumerate(fig.data)}
+        self._fig_ack_id = -1
+        self._fig_unacked_since = None
+        fig.observe(self._on_figure_ack, names="_js2py_traceDeltas")
+        return fig
+
+    # ------------------------------------------------------------------------------------------
+    # surrogate, target, mode
+    # ------------------------------------------------------------------------------------------
+    @property
+    def target(self) -> np.ndarray:
+        """The current target (a copy)."""
+        return self._target.copy()
+
+    @property
+    def time_limit(self) -> float:
+        return float(self.time_limit_slider.value)
+
+    @time_limit.setter
+    def time_limit(self, value: float) -> None:
+        self.time_limit_slider.max = max(self.time_limit_slider.max, float(value))
+        self.time_limit_slider.value = float(value)
+
+    @property
+    def gradient_start(self) -> bool:
+        return bool(self.gradient_box.value)
+
+    @gradient_start.setter
+    def gradient_start(self, value: bool) -> None:
+        self.gradient_box.value = bool(value)
+
+    def presets(self) -> dict[str, str]:
+        """Target presets of the selected surrogate: key -> label."""
+        out = {}
+        if str(self.surrogate.metadata.get("output_name", "")) == "reflectance":
+            out.update({f"gray-{g:g}": f"flat gray {g:g}" for g in GRAY_LEVELS})
+        out["reachable"] = "surrogate prediction at a random design (reachable)"
+        out["unreachable"] = "that prediction, perturbed (not reachable)"
+        return out
+
+    def _default_preset(self) -> str:
+        keys = list(self.presets())
+        return f"gray-{GRAY_LEVELS[1]:g}" if f"gray-{GRAY_LEVELS[1]:g}" in keys else "reachable"
+
+    def preset_target(self, name: str, seed: int | None = None) -> np.ndarray:
+        """The target of a preset (does not apply it); sets :attr:`preset_design` for the
+        random presets."""
+        s = self.surrogate
+        seed = int(self.seed_box.value if seed is None else seed)
+        self.preset_design = None
+        if name.startswith("gray-") and name in self.presets():
+            return np.full(s.network.output_size, float(name[5:]))
+        if name in ("reachable", "unreachable"):
+            x = self.sample_designs(1, seed)[0]
+            y = s.network.forward(x)
+            if name == "reachable":
+                self.preset_design = x
+                return y
+            lo, hi = self.output_range
+            noise = np.random.default_rng(seed + 1).normal(size=y.size)
+            return y + NOISE * (hi - lo) * noise
+        raise ValueError(f"unknown preset {name!r}; choose one of {list(self.presets())}")
+
+    def set_target_preset(self, name: str, seed: int | None = None) -> np.ndarray:
+        """Apply a preset (``gray-0.45``, ``reachable``, ``unreachable``, ...); returns it."""
+        self._require_idle()
+        if seed is not None and int(seed) != self.seed_box.value:
+            self._syncing = True
+            try:
+                self.seed_box.value = int(seed)
+            finally:
+                self._syncing = False
+        target = self.preset_target(name)
+        self._syncing = True
+        try:
+            self.preset_picker.value = name
+        finally:
+            self._syncing = False
+        self._set_target(target)
+        return self.target
+
+    def set_target(self, values: Any) -> None:
+        """Set a target by hand (one value per output)."""
+        self._require_idle()
+        v = np.asarray(values, dtype=np.float64).reshape(-1)
+        if v.size != self.surrogate.network.output_size or not np.all(np.isfinite(v)):
+            raise ValueError(f"need {self.surrogate.network.output_size} finite values")
+        self.preset_design = None
+        self._set_target(v)
+
+    def _set_target(self, values: np.ndarray) -> None:
+        self._target = np.array(values, dtype=np.float64)
+        self.result = None
+        self._reset_result_figures()
+
+    def select_surrogate(self, name: str, preset: str | None = None) -> None:
+        """Select a shipped surrogate and apply a preset (default: its default preset)."""
+        self._require_idle()
+        if self.surrogate_picker.value != name:
+            self._syncing = True
+            try:
+                self.surrogate_picker.value = name
+            finally:
+                self._syncing = False
+        self.surrogate = surrogates.load(name)
+        self.output_axis = self._output_axis()
+        self.output_range = self._output_range()
+        self.description.value = self._description_html()
+        options = self.presets()
+        preset = preset if preset in options else self._default_preset()
+        self._syncing = True
+        try:
+            self.preset_picker.options = [(label, key) for key, label in options.items()]
+            self.preset_picker.value = preset
+        finally:
+            self._syncing = False
+        self.error = None
+        self.state = "idle"
+        self.set_target_preset(preset)
+
+    @traitlets.validate("mode")
+    def _check_mode(self, proposal: dict) -> str:
+        modes = available_modes()
+        if proposal["value"] not in modes:
+            raise traitlets.TraitError(f"unknown mode {proposal['value']!r}; choose one of {modes}")
+        return proposal["value"]
+
+    @traitlets.observe("mode")
+    def _on_mode(self, change: dict) -> None:
+        if self.mode_toggle.value != change["new"]:
+            self.mode_toggle.value = change["new"]
+
+    def _on_toggle(self, change: dict) -> None:
+        if self.mode != change["new"]:
+            self.mode = change["new"]
+
+    def solve_options(self) -> dict[str, Any]:
+        """What :meth:`run` passes to :meth:`InverseProblem.start` in the current mode."""
+        opts = dict(MODES[self.mode][1])
+        opts.update(
+            time_limit=self.time_limit,
+            threads=self.threads,
+            start="gradient" if self.gradient_start else None,
+        )
+        return opts
+
+    # ------------------------------------------------------------------------------------------
+    # running
+    # ------------------------------------------------------------------------------------------
+    def run(self, blocking: bool = False) -> InversionResult | None:
+        """Start a solve of the current target in the current mode.
+
+        Parameters
+        ----------
+        blocking
+            Wait for the result (the figure updates as in the app).
+
+        Returns
+        -------
+        InversionResult or None
+            The result when ``blocking`` (``None`` if the solve failed: see :attr:`error`).
+        """
+        if self.running:
+            raise RuntimeError("a solve is already running; stop it first")
+        s = self.surrogate
+        opts = self.solve_options()
+        self._run_mode, self._run_limit = self.mode, float(opts["time_limit"])
+        with self._lock:
+            self._live = []
+        self.updates = 0
+        self._stopping = False
+        self.error = None
+        self.result = None
+        self._direct = False
+        self._render_pending = False
+        self._finished = threading.Event()
+        self._outcome_ready = threading.Event()
+        self._t_start = time.perf_counter()
+        self.state = "running"
+        self.running = True
+        self._clear_prediction()
+        self._draw_design(None)
+        self.details.value = ""
+        problem = InverseProblem(
+            s.network,
+            self.target,
+            s.lower,
+            s.upper,
+            bounds=self.bounds_method,
+            **s.design_constraints(),
+        )
+        self._handle = problem.start(**opts)
+        self._render_live()
+        self._ticker = threading.Thread(target=self._tick, name="nsm-gapwatch", daemon=True)
+        self._ticker.start()
+        return self.wait() if blocking else None
+
+    def stop(self) -> None:
+        """Ask the running solve to stop; the best design so far is kept."""
+        if self.running and self._handle is not None:
+            self._stopping = True
+            self._handle.stop()
+            self.stop_button.disabled = True
+
+    def wait(self, timeout: float | None = None) -> InversionResult | None:
+        """Wait for the running solve and its final redraw; returns :attr:`result`."""
+        if self._ticker is None:
+            return self.result
+        if threading.current_thread() is threading.main_thread():
+            self._direct = True  # the kernel loop cannot run while we block it
+            if not self._outcome_ready.wait(timeout):
+                return None
+            self._finish_once()
+        elif not self._finished.wait(timeout):
+            return None
+        return self.result
+
+    def reset(self) -> None:
+        """Stop any solve and restore the defaults."""
+        if self.running:
+            self.stop()
+            self.wait(timeout=60)
+        d = self._defaults
+        self.time_limit = d["time_limit"]
+        self.gradient_start = d["gradient_start"]
+        self.mode = d["mode"]
+        self._syncing = True
+        try:
+            self.seed_box.value = d["seed"]
+        finally:
+            self._syncing = False
+        self.select_surrogate(d["surrogate"], preset=d["preset"])
+
+    @property
+    def trace(self) -> list[TracePoint]:
+        """Progress events of the running (or last) solve received so far."""
+        with self._lock:
+            return list(self._live)
+
+    def _drain(self) -> None:
+        got = self._handle.events() if self._handle is not None else []
+        if got:
+            with self._lock:
+                self._live.extend(got)
+
+    def _tick(self) -> None:
+        """Ticker thread: collect events, ask for a redraw at most every :data:`REDRAW_S`."""
+        handle = self._handle
+        while not handle.done:
+            time.sleep(REDRAW_S)
+            self._drain()
+            if not handle.done and not self._render_pending:
+                self._render_pending = True
+                self._on_ui(self._render_live_once)
+        self._drain()
+        self._outcome_ready.set()
+        self._on_ui(self._finish_once)
+        time.sleep(FIGURE_ACK_TIMEOUT_S + 0.5)  # a dead browser model: rebuild the figure
+        self._on_ui(self._check_figure)
+
+    def _on_ui(self, fn: Any) -> None:
+        """Run ``fn`` on the kernel's thread (directly without a kernel loop)."""
+        loop = self._loop
+        if loop is None or self._direct or threading.current_thread() is threading.main_thread():
+            fn()
+        else:
+            loop.add_callback(fn)
+
+    def _render_live_once(self) -> None:
+        self._render_pending = False
+        if self._outcome_ready.is_set():
+            return
+        try:
+            self._render_live()
+        except Exception:  # a failed redraw must not stop the solve
+            pass
+
+    def _finish_once(self) -> None:
+        with self._render_lock:
+            if self._finished.is_set():
+                return
+            try:
+                try:
+                    res = self._handle.result(timeout=0)
+                    err = None
+                except BaseException as exc:  # shown in the status line
+                    res, err = None, exc
+                self._finish(res, err)
+            finally:
+                self.running = False
+                self._finished.set()
+
+    # ------------------------------------------------------------------------------------------
+    # rendering
+    # ------------------------------------------------------------------------------------------
+    def _draw_gap(self, trace: list[TracePoint], until: float | None = None) -> None:
+        """The incumbent and bound curves and the improving incumbents by source."""
+        super()._draw_gap(trace, until=until)
+        marks = hp.incumbents_by_source(trace)
+        with self.figure.batch_update():
+            for source in SOURCES:
+                tr = self._trace(hp.marker_name(source))
+                d = marks.get(source, {"x": [], "y": []})
+                tr.x, tr.y = d["x"], d["y"]
+        self._note_figure_sent()
+
+    def _render_live(self) -> None:
+        with self._render_lock:
+            if self._finished.is_set() and self.state != "running":
+                return
+            trace = self.trace
+            elapsed = time.perf_counter() - self._t_start
+            self.updates += 1
+            self._draw_gap(trace, until=elapsed)
+            inc = min((p.incumbent for p in trace), default=np.inf)
+            bnd = max((p.bound for p in trace), default=-np.inf)
+            nodes = max((p.nodes for p in trace), default=0)
+            if self._stopping:
+                stage = "stopping at the solver's next checkpoint…"
+            elif not trace:
+                stage = "bounds and model…"
+            elif not np.isfinite(inc):
+                stage = "searching for a first design…"
+            else:
+                stage = "branch and bound…"
+            self.status.value = (
+                f"<span class='nsm-state' data-state='running' data-updates='{self.updates}'>"
+                "<b style='color:#1f77b4'>running</b></span>"
+                f" · {html.escape(MODES[self._run_mode][0])}"
+                f" · {elapsed:.1f} s of {self._run_limit:.0f} s · incumbent {_fmt(inc)}"
+                f" · bound {_fmt(bnd)} · gap {_fmt_gap(relative_gap(inc, bnd))}"
+                f" · nodes {nodes} · {self._sources_text(trace)}"
+                f" · <span class='nsm-updates'>update {self.updates}</span>"
+                f" · <span style='color:#666'>{stage}</span>"
+            )
+
+    @staticmethod
+    def _sources_text(trace: list[TracePoint]) -> str:
+        marks = hp.incumbents_by_source(trace)
+        if not marks:
+            return "no design yet"
+        return "incumbents: " + ", ".join(f"{s} {len(d['x'])}" for s, d in marks.items())
+
+    def _finish(self, res: InversionResult | None, err: BaseException | None) -> None:
+        if res is None:
+            self.error = err
+            self.state = "error"
+            self._render_status()
+            return
+        with self._lock:
+            self._live = list(res.trace)
+        self._draw_gap(res.trace, until=res.seconds)
+        if res.x is not None:
+            self._draw_prediction(res)
+        self._draw_design(res.x)
+        self.details.value = self._details_html(res)
+        self.result = res
+        self.state = "done"
+        self._render_status()
+
+    def _render_status(self) -> None:
+        if self.state == "error":
+            msg = html.escape(f"{type(self.error).__name__}: {self.error}")
+            self.status.value = (
+                "<span class='nsm-state' data-state='error' data-status='error'>"
+                f"<b style='color:#d62728'>error</b></span> · {msg}"
+            )
+            return
+        res = self.result
+        if res is None:
+            if not self.running:
+                self.status.value = (
+                    "<span class='nsm-state' data-state='idle'><b>ready</b></span> · pick a "
+                    "mode and press <b>Start</b> to watch the incumbent and the bound close in"
+                )
+            return
+        color = {"optimal": "#2ca02c"}.get(res.status, "#ff7f0e")
+        word = {
+            "optimal": "certified optimal",
+            "time_limit": "time limit reached, not certified",
+            "interrupted": "stopped, not certified",
+            "infeasible": "no feasible design",
+        }.get(res.status, res.status.replace("_", " "))
+        nodes = max((p.nodes for p in res.trace), default=0)
+        design = "no design found" if res.x is None else "design kept"
+        self.status.value = (
+            f"<span class='nsm-state' data-state='done' data-status='{res.status}' "
+            f"data-updates='{self.updates}'>"
+            f"<b style='color:{color}'>{html.escape(res.status)}</b></span>"
+            f" ({html.escape(word)}) · {html.escape(MODES[self._run_mode][0])}"
+            f" · objective {_fmt(res.objective)} · bound {_fmt(res.bound)}"
+            f" · <span class='nsm-gap'>gap {_fmt_gap(res.gap)}</span> · {res.seconds:.2f} s"
+            f" · nodes {nodes} · {self._sources_text(res.trace)} · {design}"
+            f" · <span class='nsm-updates'>update {self.updates}</span>"
+        )
+
+    def _details_html(self, res: InversionResult) -> str:
+        s = self.surrogate
+        if res.x is None:
+            return "<i>no design: the solve ended before any incumbent</i>"
+        rows = "".join(
+            f"<tr><td>{html.escape(n)}</td><td><b>{res.x[i]:.6g}</b></td>"
+            f"<td>[{s.lower[i]:g}, {s.upper[i]:g}]</td></tr>"
+            for i, n in enumerate(s.input_names)
+        )
+        return (
+            "<table style='border-collapse:collapse' cellpadding='3'>"
+            f"<tr><th>input</th><th>design</th><th>box</th></tr>{rows}</table>"
+            f"<div style='color:#555;margin-top:6px;font-size:90%'>method {res.method} · "
+            f"{html.escape(res.message or '')}</div>"
+        )
+
+    def _require_idle(self) -> None:
+        if self.running:
+            raise RuntimeError("stop the running solve first")
+
+    # ------------------------------------------------------------------------------------------
+    # callbacks (widget thread)
+    # ------------------------------------------------------------------------------------------
+    @traitlets.observe("running")
+    def _on_running(self, change: dict) -> None:
+        busy = bool(change["new"])
+        self.start_button.disabled = busy
+        self.stop_button.disabled = not busy
+        for c in (
+            self.surrogate_picker,
+            self.preset_picker,
+            self.seed_box,
+            self.mode_toggle,
+            self.gradient_box,
+            self.time_limit_slider,
+        ):
+            c.disabled = busy
+
+    def _on_surrogate_change(self, change: dict) -> None:
+        if self._syncing:
+            return
+        try:
+            self.select_surrogate(change["new"])
+        except Exception as exc:
+            self.error, self.state = exc, "error"
+            self._render_status()
+
+    def _on_preset_change(self, change: dict) -> None:
+        if not self._syncing and change["new"] is not None:
+            self.set_target_preset(change["new"])
+
+    def _on_seed_change(self, change: dict) -> None:
+        if not self._syncing and self.preset_picker.value is not None:
+            self.set_target_preset(self.preset_picker.value)
