@@ -73,6 +73,7 @@ QUICK: dict[str, dict] = {
         "TIME_LIMIT": 15.0,
         "TIME_LIMIT_REACHABLE": 12.0,
     },
+    "10-branch-and-bound-seen.ipynb": {"N_GRAY": 1, "TIME_LIMIT": 10.0, "SAMPLES_PER_NODE": 50},
 }
 """Parameters that keep each notebook's test run short (file name -> papermill parameters)."""
 

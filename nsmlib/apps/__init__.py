@@ -6,6 +6,8 @@
   at most D of K inks for several targets at once.
 * :class:`~nsmlib.apps.gapwatch.GapWatchApp` (``apps/03-gap-watch.ipynb``): watch the incumbent
   and the bound of the MILP alone, the NA + MILP hybrid or the branch-and-bound close live.
+* :class:`~nsmlib.apps.explorer.BranchingExplorerApp` (``apps/04-branching-explorer.ipynb``):
+  run nsmlib's branch-and-bound, step through its tree, click a node to see its box and bounds.
 
 Apps load lazily (``from nsmlib.apps import InversionApp`` imports only that app's module).
 """
@@ -19,6 +21,7 @@ _APPS = {
     "InversionApp": "nsmlib.apps.inversion",
     "SelectionApp": "nsmlib.apps.selection",
     "GapWatchApp": "nsmlib.apps.gapwatch",
+    "BranchingExplorerApp": "nsmlib.apps.explorer",
 }
 
 __all__ = sorted(_APPS)

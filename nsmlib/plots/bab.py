@@ -256,3 +256,221 @@ def plot_bab_progress(trace, title: str | None = None) -> go.Figure:
         )
         fig.update_layout(yaxis2={"title": "nodes", "overlaying": "y", "side": "right"})
     return fig
+
+
+# ----------------------------------------------------------------------------------------------
+# stepping through a recorded search (App 4, :mod:`nsmlib.apps.explorer`)
+# ----------------------------------------------------------------------------------------------
+def tree_steps(tree, max_nodes: int | None = None) -> list[int]:
+    """The last node id of each step of the search, in processing order.
+
+    Step 0 bounds the root; each later step is one branching: the two children of a box,
+    created and bounded together (ids are the processing order, :mod:`nsmlib.bab.search`).
+    Node ids ``0 .. tree_steps(tree)[k]`` are what the search had bounded after step ``k``.
+
+    Parameters
+    ----------
+    tree
+        A :class:`~nsmlib.bab.tree.Tree`.
+    max_nodes
+        Consider the first ``max_nodes`` nodes only (a sibling group cut by it is dropped).
+    """
+    nodes = tree.nodes
+    n = len(nodes) if max_nodes is None else min(len(nodes), int(max_nodes))
+    ends: list[int] = []
+    for i in range(n):
+        p = nodes[i].parent
+        if ends and p >= 0 and nodes[i - 1].parent == p:
+            ends[-1] = i
+        else:
+            ends.append(i)
+    if n < len(nodes) and ends and n > 0 and nodes[n].parent >= 0:
+        if nodes[n].parent == nodes[n - 1].parent:  # the last group is cut: drop it
+            ends.pop()
+    return ends
+
+
+def statuses_at(tree, upto: int) -> list[str]:
+    """What the search knew of nodes ``0 .. upto`` once it had bounded node ``upto``.
+
+    A node with a child among them is ``branched``; one the search branched only later is
+    ``open`` (waiting in the queue); every other node shows its final status (a box shown
+    ``pruned`` may have been pruned only later, when a better incumbent arrived).
+    """
+    upto = min(int(upto), len(tree) - 1)
+    nodes = tree.nodes[: upto + 1]
+    has_kid = np.zeros(len(nodes), dtype=bool)
+    for n in nodes:
+        if n.parent >= 0:
+            has_kid[n.parent] = True
+    return [
+        "branched" if has_kid[i] else ("open" if n.status == "branched" else n.status)
+        for i, n in enumerate(nodes)
+    ]
+
+
+def tree_step_data(tree, pos: dict[int, tuple[float, int]], upto: int) -> dict:
+    """Marker and edge data of the tree drawn up to node ``upto`` (see :func:`tree_layout`).
+
+    Returns
+    -------
+    dict
+        ``ids``, ``x``, ``y`` (minus the depth), ``status``, ``colour`` and ``text`` (hover) of
+        the nodes ``<= upto`` that ``pos`` places, and ``edge_x`` / ``edge_y`` (``None``
+        separated) of the edges between them.
+    """
+    status = statuses_at(tree, upto) if len(tree) else []
+    ids = [i for i in range(len(status)) if i in pos]
+    ex: list[float | None] = []
+    ey: list[float | None] = []
+    for i in ids:
+        p = tree.nodes[i].parent
+        if p in pos:
+            ex += [pos[p][0], pos[i][0], None]
+            ey += [-pos[p][1], -pos[i][1], None]
+    return {
+        "ids": ids,
+        "x": [pos[i][0] for i in ids],
+        "y": [-pos[i][1] for i in ids],
+        "status": [status[i] for i in ids],
+        "colour": [STATUS_COLOURS[status[i]] for i in ids],
+        "text": [
+            _box_text(tree.nodes[i]).replace(tree.nodes[i].status, status[i], 1) for i in ids
+        ],  # fmt: skip
+        "edge_x": ex,
+        "edge_y": ey,
+    }
+
+
+def box_outline(lower, upper, dims: tuple[int, int] = (0, 1)) -> tuple[list, list]:
+    """The closed outline ``(xs, ys)`` of a box in the plane of inputs ``dims``."""
+    a, b = float(lower[dims[0]]), float(upper[dims[0]])
+    c, d = float(lower[dims[1]]), float(upper[dims[1]])
+    return [a, b, b, a, a], [c, c, d, d, c]
+
+
+def boxes_at(tree, upto: int, dims: tuple[int, int] = (0, 1)) -> dict[str, tuple[list, list]]:
+    """Outlines of the boxes that partition the design box once node ``upto`` is bounded.
+
+    Returns
+    -------
+    dict
+        status (as of that step, :func:`statuses_at`) -> ``(xs, ys)``, ``None`` separated, of
+        the nodes ``<= upto`` without a child among them: together they cover the design box.
+    """
+    status = statuses_at(tree, upto) if len(tree) else []
+    out: dict[str, tuple[list, list]] = {}
+    for i, st in enumerate(status):
+        if st == "branched":
+            continue
+        n = tree.nodes[i]
+        xs, ys = box_outline(n.lower, n.upper, dims)
+        bx, by = out.setdefault(st, ([], []))
+        bx += [*xs, None]
+        by += [*ys, None]
+    return out
+
+
+#: panels of :func:`explorer_dashboard`: name -> (xaxis, yaxis, annotation index)
+EXPLORER_PANELS = {"tree": ("xaxis", "yaxis", 0), "progress": ("xaxis2", "yaxis2", 1),
+                   "boxes": ("xaxis3", "yaxis3", 2)}  # fmt: skip
+
+
+def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 900) -> go.Figure:
+    """The empty figure of App 4: the tree on top, progress and boxes below.
+
+    Traces (by name): ``edges``, ``nodes`` (one marker per box, colour by status,
+    ``customdata`` the node id), ``step`` (the boxes of the current step), ``selected``, one
+    legend entry per status, ``incumbent``, ``bound`` and ``now`` (the time of the current
+    step) in the progress panel; ``objective`` (a two-input surrogate's objective),
+    ``<status> boxes`` (the partition at the current step), ``design box`` (the whole box,
+    per input for more than two inputs), ``selected box`` and ``best design`` in the boxes
+    panel.
+    """
+    from plotly.subplots import make_subplots
+
+    fig = make_subplots(
+        rows=2,
+        cols=2,
+        specs=[[{"colspan": 2}, None], [{}, {}]],
+        row_heights=[0.52, 0.48],
+        vertical_spacing=0.1,
+        horizontal_spacing=0.12,
+        subplot_titles=("search tree", "incumbent and bound", "boxes"),
+    )
+    if widget:
+        fig = go.FigureWidget(fig)
+    tree_traces = [
+        go.Scatter(name="edges", x=[], y=[], mode="lines", hoverinfo="skip",
+                   line={"color": "#bbbbbb", "width": 1}, showlegend=False),
+        go.Scatter(name="nodes", x=[], y=[], mode="markers", customdata=[], text=[],
+                   marker={"size": 8, "color": []}, hovertemplate="%{text}<extra></extra>",
+                   showlegend=False),
+        go.Scatter(name="step", x=[], y=[], mode="markers", hoverinfo="skip",
+                   marker={"size": 15, "color": "rgba(0,0,0,0)",
+                           "line": {"color": "#ff7f0e", "width": 3}}, showlegend=False),
+        go.Scatter(name="selected", x=[], y=[], mode="markers", hoverinfo="skip",
+                   marker={"size": 18, "symbol": "circle-open", "color": "black",
+                           "line": {"width": 3}}, showlegend=False),
+    ]  # fmt: skip
+    for tr in tree_traces:
+        fig.add_trace(tr, row=1, col=1)
+    for status, colour in STATUS_COLOURS.items():
+        fig.add_trace(
+            go.Scatter(name=status, x=[None], y=[None], mode="markers", legendgroup="status",
+                       marker={"color": colour, "size": 8}),
+            row=1, col=1,
+        )  # fmt: skip
+    progress = [
+        go.Scatter(name="incumbent", x=[], y=[], mode="lines", line={"shape": "hv",
+                   "color": "#1f77b4"}, showlegend=False),
+        go.Scatter(name="bound", x=[], y=[], mode="lines", line={"shape": "hv",
+                   "color": "#d62728", "dash": "dash"}, showlegend=False),
+        go.Scatter(name="now", x=[], y=[], mode="lines", hoverinfo="skip",
+                   line={"color": "#ff7f0e", "width": 2}, showlegend=False),
+    ]  # fmt: skip
+    for tr in progress:
+        fig.add_trace(tr, row=2, col=1)
+    fig.add_trace(
+        go.Heatmap(name="objective", x=[], y=[], z=[], colorscale="Viridis", showscale=False,
+                   hovertemplate="x0=%{x:.3f}<br>x1=%{y:.3f}<br>objective %{z:.4g}<extra></extra>"),
+        row=2, col=2,
+    )  # fmt: skip
+    fig.add_trace(
+        go.Scatter(name="design box", x=[], y=[], mode="lines", hoverinfo="skip",
+                   line={"color": "#cccccc", "width": 6}, showlegend=False),
+        row=2, col=2,
+    )  # fmt: skip
+    for status, colour in STATUS_COLOURS.items():
+        fig.add_trace(
+            go.Scatter(name=f"{status} boxes", x=[], y=[], mode="lines", hoverinfo="skip",
+                       line={"color": colour, "width": 1}, showlegend=False),
+            row=2, col=2,
+        )  # fmt: skip
+    fig.add_trace(
+        go.Scatter(name="selected box", x=[], y=[], mode="lines", hoverinfo="skip",
+                   fill="toself", fillcolor="rgba(255,127,14,0.25)",
+                   line={"color": "#ff7f0e", "width": 3}, showlegend=False),
+        row=2, col=2,
+    )  # fmt: skip
+    fig.add_trace(
+        go.Scatter(name="best design", x=[], y=[], mode="markers", showlegend=False,
+                   marker={"symbol": "star", "size": 14, "color": "white",
+                           "line": {"color": "black", "width": 1}}),
+        row=2, col=2,
+    )  # fmt: skip
+    fig.update_layout(
+        template="plotly_white",
+        width=width,
+        height=height,
+        hovermode="closest",
+        clickmode="event",
+        margin={"l": 60, "r": 30, "t": 50, "b": 50},
+        legend={"orientation": "h", "x": 0.0, "y": 1.06},
+        showlegend=True,
+    )
+    fig.update_xaxes(visible=False, row=1, col=1)
+    fig.update_yaxes(title_text="depth", row=1, col=1)
+    fig.update_xaxes(title_text="seconds", row=2, col=1)
+    fig.update_yaxes(title_text="‖F(x) − t‖₁", row=2, col=1)
+    return fig

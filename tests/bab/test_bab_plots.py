@@ -58,3 +58,39 @@ def test_figures(searched):
         plot_bab_progress(res.trace),
     ):
         assert isinstance(fig, go.Figure) and len(fig.data) >= 1
+
+
+def test_steps_replay_the_search(searched):
+    """Each step adds one root or one sibling pair; the boxes of every step cover the box."""
+    from nsmlib.plots.bab import (
+        boxes_at,
+        explorer_dashboard,
+        statuses_at,
+        tree_step_data,
+        tree_steps,
+    )
+
+    _, _, res = searched
+    tree = res.tree
+    steps = tree_steps(tree)
+    assert steps[0] == 0 and steps[-1] == len(tree) - 1
+    assert all(b - a == 2 for a, b in zip(steps, steps[1:], strict=False))  # pairs of children
+    assert tree_steps(tree, max_nodes=4) == steps[:2]  # a cut pair is dropped
+    pos = tree_layout(tree, max_nodes=len(tree))
+    for k in (0, 1, len(steps) // 2, len(steps) - 1):
+        upto = steps[k]
+        status = statuses_at(tree, upto)
+        assert len(status) == upto + 1
+        if k == len(steps) - 1:
+            assert status == [n.status for n in tree.nodes]  # the last step: final statuses
+        data = tree_step_data(tree, pos, upto)
+        assert data["ids"] == list(range(upto + 1)) and len(data["x"]) == upto + 1
+        assert data["edge_x"].count(None) == upto  # one edge per non-root node
+        area = 0.0
+        for xs, ys in boxes_at(tree, upto).values():
+            for j in range(0, len(xs), 6):  # 5 corners and a None per box
+                area += (xs[j + 1] - xs[j]) * (ys[j + 2] - ys[j + 1])
+        assert area == pytest.approx(1.0)  # the leaves at every step partition [0, 1]^2
+    assert statuses_at(tree, 0)[0] == ("open" if len(tree) > 1 else tree.nodes[0].status)
+    names = {tr.name for tr in explorer_dashboard().data}
+    assert {"nodes", "edges", "selected", "objective", "selected box", "now"} <= names

@@ -1,0 +1,108 @@
+"""App 4 (``apps/04-branching-explorer.ipynb``) in headless Chromium: run, step, click a node.
+
+Uses the fixtures of ``tests/apps/conftest.py``.  The default problem (``demo-peaks-2``, its
+prediction perturbed out of reach) is a search of a few dozen nodes, certified in well under
+a second.  The test steps back with *Prev* and forward with *Next*, then clicks the root's
+marker in the tree with the mouse (plotly's own click event, relayed to the kernel by the
+FigureWidget) and reads the root's box back from the info panel.  A screenshot goes to
+``$NSM_APP4_SCREENSHOT`` (default ``/tmp/app4.png``).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+
+NOTEBOOK = "04-branching-explorer.ipynb"
+RUN_TIMEOUT_MS = 90_000
+SCREENSHOT = os.environ.get("NSM_APP4_SCREENSHOT", "/tmp/app4.png")
+
+_GD_JS = """() => {
+    const root = document.querySelector('.nsm-figure');
+    if (!root) return null;
+    return root.classList.contains('js-plotly-plot') ? root
+         : root.querySelector('.js-plotly-plot');
+}"""
+
+# JS: the page coordinates of point `i` of the trace named `name`.
+_POINT_XY_JS = f"""([name, i]) => {{
+    const gd = ({_GD_JS})();
+    const k = gd.data.findIndex(t => t.name === name);
+    const t = gd.data[k];
+    const xa = gd._fullLayout[(t.xaxis || 'x').replace('x', 'xaxis')];
+    const ya = gd._fullLayout[(t.yaxis || 'y').replace('y', 'yaxis')];
+    const r = gd.querySelector('.main-svg').getBoundingClientRect();
+    return [r.left + xa._offset + xa.l2p(t.x[i]), r.top + ya._offset + ya.l2p(t.y[i])];
+}}"""
+
+_NODES_JS = f"""() => {{
+    const gd = ({_GD_JS})();
+    if (!gd || !gd.data) return null;
+    const t = gd.data.find(t => t.name === 'nodes');
+    return t ? {{n: (t.x || []).length, ids: Array.from(t.customdata || []),
+                 y: Array.from(t.y || [])}} : null;
+}}"""
+
+
+def _step(page) -> int:
+    return int(page.locator(".nsm-step-label .nsm-step-now").first.get_attribute("data-step"))
+
+
+def _selected(page) -> int:
+    return int(page.locator(".nsm-info .nsm-node-info").first.get_attribute("data-node"))
+
+
+def test_run_step_and_click_a_node(open_app, page, page_errors):
+    open_app(NOTEBOOK, ready=".nsm-run")
+    preset = page.locator(".nsm-preset select").first.evaluate("s => s.selectedOptions[0].text")
+    assert (
+        "reachable)" in preset.replace("\xa0", " ") and "not" in preset
+    )  # default of demo-peaks-2
+    page.locator(".nsm-run").first.click()
+    page.wait_for_selector(
+        ".nsm-status .nsm-state[data-state='done']", state="attached", timeout=RUN_TIMEOUT_MS
+    )
+    status = page.locator(".nsm-status").first.inner_text()
+    assert page.locator(".nsm-status .nsm-state").first.get_attribute("data-status") in (
+        "optimal",
+        "time_limit",
+    ), status
+    nodes = int(re.search(r"(\d+) nodes", status).group(1))
+    assert nodes > 3, status
+    # the whole tree is drawn at the last step
+    page.wait_for_function(f"() => {{ const d = ({_NODES_JS})(); return d && d.n === {nodes}; }}")
+    last = _step(page)
+    assert last == (nodes - 1) // 2  # the root, then one pair of children per step
+
+    # Prev: one step back, fewer nodes drawn, another node selected
+    label = page.locator(".nsm-step-label").first.inner_text()
+    page.locator(".nsm-prev").first.click()
+    page.wait_for_function(
+        f"() => {{ const d = ({_NODES_JS})(); return d && d.n === {nodes - 2}; }}",
+        timeout=15_000,
+    )
+    page.wait_for_function(
+        "(s) => document.querySelector('.nsm-step-label').innerText !== s", arg=label
+    )
+    assert _step(page) == last - 1
+    page.locator(".nsm-next").first.click()
+    page.wait_for_function(f"() => {{ const d = ({_NODES_JS})(); return d && d.n === {nodes}; }}")
+    assert _step(page) == last
+
+    # click the root's marker (the top of the tree) with the mouse
+    data = page.evaluate(_NODES_JS)
+    root = data["ids"].index(0)
+    assert _selected(page) != 0
+    x, y = page.evaluate(_POINT_XY_JS, ["nodes", root])
+    page.mouse.move(x, y)
+    page.wait_for_timeout(300)
+    page.mouse.click(x, y)
+    page.wait_for_selector(".nsm-info .nsm-node-info[data-node='0']", timeout=15_000)
+    info = page.locator(".nsm-info").first.inner_text()
+    assert "node 0" in info and "bound" in info and "depth 0" in info
+    assert info.count("[0, 1]") == 2, info  # the root box of demo-peaks-2 is [0, 1]^2
+
+    page.set_viewport_size({"width": 1280, "height": 1500})
+    page.wait_for_timeout(500)
+    page.screenshot(path=SCREENSHOT, full_page=True)
+    assert not page_errors, page_errors
