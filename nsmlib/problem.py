@@ -349,11 +349,7 @@ class InverseProblem:
         if hybrid:
             if path == "pyomo" or (path == "auto" and self._model is not None):
                 raise InputError("the hybrid hands designs to highspy; use path='matrix'")
-            from nsmlib.hybrid import AdjointStream
-
-            opts = dict(hybrid) if isinstance(hybrid, dict) else {}
-            opts.setdefault("seed", seed)
-            stream = AdjointStream(self.network, self.targets, self.space, opts)
+            stream = self._adjoint_stream(hybrid, seed)
         try:
             result = self._solve_milp(
                 t0,
@@ -380,6 +376,16 @@ class InverseProblem:
         if note:
             result.message = f"{note} ({result.message})" if result.message else note
         return result
+
+    def _adjoint_stream(self, hybrid, seed: int):
+        """The neural adjoint in its own process (:mod:`nsmlib.hybrid`) when ``hybrid``."""
+        if not hybrid:
+            return None
+        from nsmlib.hybrid import AdjointStream
+
+        opts = dict(hybrid) if isinstance(hybrid, dict) else {}
+        opts.setdefault("seed", seed)
+        return AdjointStream(self.network, self.targets, self.space, opts)
 
     def _root_unstable(self) -> list[int]:
         """Unstable ReLUs per layer under CROWN bounds on the whole box (the root node)."""
@@ -420,13 +426,7 @@ class InverseProblem:
         adjoint's designs when ``hybrid``."""
         from nsmlib.bab import branch_and_bound
 
-        stream = None
-        if hybrid:
-            from nsmlib.hybrid import AdjointStream
-
-            opts = dict(hybrid) if isinstance(hybrid, dict) else {}
-            opts.setdefault("seed", seed)
-            stream = AdjointStream(self.network, self.targets, self.space, opts)
+        stream = self._adjoint_stream(hybrid, seed)
         try:
             return self._run_bab(
                 branch_and_bound,
