@@ -33,8 +33,6 @@ The notebook ``apps/04-branching-explorer.ipynb`` only creates and displays
 from __future__ import annotations
 
 import html
-import threading
-import time
 from typing import Any
 
 import ipywidgets as w
@@ -43,11 +41,11 @@ import traitlets
 
 from nsmlib import surrogates
 from nsmlib.apps._figure import FigureMixin
+from nsmlib.apps._runner import REDRAW_S as REDRAW_S  # public here too
+from nsmlib.apps._runner import BackgroundRunMixin, _done_numbers
 from nsmlib.apps._settings import (
-    FIGURE_ACK_TIMEOUT_S,
     _fmt,
     _fmt_gap,
-    _kernel_loop,
     _row,
     _sync_figure_state,
 )
@@ -64,8 +62,6 @@ __all__ = ["GRAY_LEVELS", "MAX_TREE_NODES", "BranchingExplorerApp", "explorable"
 GRAY_LEVELS = (0.2, 0.45, 0.7)
 #: std of the perturbation of the "unreachable" preset, relative to the output range
 NOISE = 0.15
-#: seconds between two redraws while the search runs (at most 5 per second)
-REDRAW_S = 0.2
 #: nodes drawn and stepped through at most (the first ones: a connected top of the tree)
 MAX_TREE_NODES = 3000
 #: cells per side of the objective drawn under a two-input search
@@ -93,7 +89,7 @@ def explorable() -> list[str]:
     return list(_EXPLORABLE)
 
 
-class BranchingExplorerApp(TargetMixin, FigureMixin, traitlets.HasTraits):
+class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTraits):
     """Run the branch-and-bound and step through its tree; the widget is :attr:`widget`.
 
     Parameters
@@ -129,6 +125,10 @@ class BranchingExplorerApp(TargetMixin, FigureMixin, traitlets.HasTraits):
         The tree shown.
     """
 
+    _run_noun = "search"
+    _ticker_name = "nsm-explorer"
+    _drain_when_done = False
+
     running = traitlets.Bool(False)
     state = traitlets.Unicode("idle")
     step = traitlets.Int(0)
@@ -160,21 +160,7 @@ class BranchingExplorerApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             "seed": int(seed),
         }
         self._syncing = False
-        self._lock = threading.Lock()
-        self._render_lock = threading.RLock()
-        self._live: list[TracePoint] = []
-        self._handle: Any = None
-        self._ticker: threading.Thread | None = None
-        self._finished = threading.Event()
-        self._outcome_ready = threading.Event()
-        self._render_pending = False
-        self._direct = False
-        self._stopping = False
-        self._loop = _kernel_loop()
-        self._t_start = 0.0
-        self._run_limit = float(time_limit)
-        self.updates = 0
-        self.error: BaseException | None = None
+        self._init_runner(time_limit)
         self.preset_design: np.ndarray | None = None
         self.tree: Any = None
         self._pos: dict[int, tuple[float, int]] = {}
@@ -459,63 +445,12 @@ class BranchingExplorerApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             "start": None,  # the search finds its own incumbents: the tree shows how
         }
 
-    def run(self, blocking: bool = False) -> InversionResult | None:
-        """Start the branch-and-bound on the current target.
-
-        Parameters
-        ----------
-        blocking
-            Wait for the result (the figure updates as in the app).
-
-        Returns
-        -------
-        InversionResult or None
-            The result when ``blocking`` (``None`` if the search failed: see :attr:`error`).
-        """
-        if self.running:
-            raise RuntimeError("a search is already running; stop it first")
+    def _problem(self) -> InverseProblem:
         s = self.surrogate
-        opts = self.solve_options()
-        self._run_limit = float(opts["time_limit"])
-        with self._lock:
-            self._live = []
-        self.updates = 0
-        self._stopping = False
-        self.error = None
-        self._direct = False
-        self._render_pending = False
-        self._finished = threading.Event()
-        self._outcome_ready = threading.Event()
+        return InverseProblem(s.network, self.target, s.lower, s.upper, **s.design_constraints())
+
+    def _clear_run_view(self) -> None:
         self._clear_search()
-        self._t_start = time.perf_counter()
-        self.state = "running"
-        self.running = True
-        problem = InverseProblem(s.network, self.target, s.lower, s.upper, **s.design_constraints())
-        self._handle = problem.start(**opts)
-        self._render_live()
-        self._ticker = threading.Thread(target=self._tick, name="nsm-explorer", daemon=True)
-        self._ticker.start()
-        return self.wait() if blocking else None
-
-    def stop(self) -> None:
-        """Ask the running search to stop; its best design and tree so far are kept."""
-        if self.running and self._handle is not None:
-            self._stopping = True
-            self._handle.stop()
-            self.stop_button.disabled = True
-
-    def wait(self, timeout: float | None = None) -> InversionResult | None:
-        """Wait for the running search and its final redraw; returns :attr:`result`."""
-        if self._ticker is None:
-            return self.result
-        if threading.current_thread() is threading.main_thread():
-            self._direct = True  # the kernel loop cannot run while we block it
-            if not self._outcome_ready.wait(timeout):
-                return None
-            self._finish_once()
-        elif not self._finished.wait(timeout):
-            return None
-        return self.result
 
     def reset(self) -> None:
         """Stop any search and restore the defaults."""
@@ -530,60 +465,6 @@ class BranchingExplorerApp(TargetMixin, FigureMixin, traitlets.HasTraits):
         finally:
             self._syncing = False
         self.select_surrogate(d["surrogate"], preset=d["preset"])
-
-    @property
-    def trace(self) -> list[TracePoint]:
-        """Progress events of the running (or last) search received so far."""
-        with self._lock:
-            return list(self._live)
-
-    def _tick(self) -> None:
-        """Ticker thread: collect events, ask for a redraw at most every :data:`REDRAW_S`."""
-        handle = self._handle
-        while not handle.done:
-            time.sleep(REDRAW_S)
-            got = handle.events()
-            if got:
-                with self._lock:
-                    self._live.extend(got)
-            if not handle.done and not self._render_pending:
-                self._render_pending = True
-                self._on_ui(self._render_live_once)
-        self._outcome_ready.set()
-        self._on_ui(self._finish_once)
-        time.sleep(FIGURE_ACK_TIMEOUT_S + 0.5)  # a dead browser model: rebuild the figure
-        self._on_ui(self._check_figure)
-
-    def _on_ui(self, fn: Any) -> None:
-        """Run ``fn`` on the kernel's thread (directly without a kernel loop)."""
-        loop = self._loop
-        if loop is None or self._direct or threading.current_thread() is threading.main_thread():
-            fn()
-        else:
-            loop.add_callback(fn)
-
-    def _render_live_once(self) -> None:
-        self._render_pending = False
-        if self._outcome_ready.is_set():
-            return
-        try:
-            self._render_live()
-        except Exception:  # a failed redraw must not stop the search
-            pass
-
-    def _finish_once(self) -> None:
-        with self._render_lock:
-            if self._finished.is_set():
-                return
-            try:
-                try:
-                    res, err = self._handle.result(timeout=0), None
-                except BaseException as exc:  # shown in the status line
-                    res, err = None, exc
-                self._finish(res, err)
-            finally:
-                self.running = False
-                self._finished.set()
 
     # ------------------------------------------------------------------------------------------
     # stepping and selecting
@@ -732,38 +613,27 @@ class BranchingExplorerApp(TargetMixin, FigureMixin, traitlets.HasTraits):
         for c in (self.step_slider, self.play, self.prev_button, self.next_button, self.node_box):
             c.disabled = off
 
-    def _render_live(self) -> None:
-        with self._render_lock:
-            if self._finished.is_set() and self.state != "running":
-                return
-            trace = self.trace
-            elapsed = time.perf_counter() - self._t_start
-            self.updates += 1
-            self._draw_progress(trace, until=elapsed)
-            inc = min((p.incumbent for p in trace), default=np.inf)
-            bnd = max((p.bound for p in trace), default=-np.inf)
-            nodes = max((p.nodes for p in trace), default=0)
-            stage = (
-                "stopping after the current batch…"
-                if self._stopping
-                else "branch and bound… (the tree is drawn when the search ends)"
-            )
-            self.status.value = (
-                f"<span class='nsm-state' data-state='running' data-updates='{self.updates}'>"
-                "<b style='color:#1f77b4'>running</b></span>"
-                f" · {elapsed:.1f} s of {self._run_limit:.0f} s · nodes {nodes}"
-                f" · incumbent {_fmt(inc)} · bound {_fmt(bnd)}"
-                f" · gap {_fmt_gap(relative_gap(inc, bnd))}"
-                f" · <span style='color:#666'>{stage}</span>"
-            )
+    def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
+        self._draw_progress(trace, until=elapsed)
 
-    def _finish(self, res: InversionResult | None, err: BaseException | None) -> None:
-        if res is None:
-            self.error, self.state = err, "error"
-            self._render_status()
-            return
-        with self._lock:
-            self._live = list(res.trace)
+    def _live_status(
+        self, trace: list[TracePoint], elapsed: float, inc: float, bnd: float, nodes: int
+    ) -> str:
+        stage = (
+            "stopping after the current batch…"
+            if self._stopping
+            else "branch and bound… (the tree is drawn when the search ends)"
+        )
+        return (
+            f"<span class='nsm-state' data-state='running' data-updates='{self.updates}'>"
+            "<b style='color:#1f77b4'>running</b></span>"
+            f" · {elapsed:.1f} s of {self._run_limit:.0f} s · nodes {nodes}"
+            f" · incumbent {_fmt(inc)} · bound {_fmt(bnd)}"
+            f" · gap {_fmt_gap(relative_gap(inc, bnd))}"
+            f" · <span style='color:#666'>{stage}</span>"
+        )
+
+    def _show_result(self, res: InversionResult) -> None:
         self._draw_progress(res.trace, until=res.seconds)
         self.result = res
         self.tree = res.tree
@@ -915,47 +785,22 @@ class BranchingExplorerApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             f"<tr><th>input</th><th>box</th><th>best x in the box</th></tr>{rows}</table></div>"
         )
 
-    def _render_status(self) -> None:
-        if self.state == "error":
-            msg = html.escape(f"{type(self.error).__name__}: {self.error}")
-            self.status.value = (
-                "<span class='nsm-state' data-state='error' data-status='error'>"
-                f"<b style='color:#d62728'>error</b></span> · {msg}"
-            )
-            return
-        res = self.result
-        if res is None:
-            if not self.running:
-                self.status.value = (
-                    "<span class='nsm-state' data-state='idle'><b>ready</b></span> · pick a "
-                    "target and press <b>Run</b>; then step through the tree and click its "
-                    "nodes"
-                )
-            return
-        color = {"optimal": "#2ca02c"}.get(res.status, "#ff7f0e")
-        word = {
-            "optimal": "certified optimal",
-            "time_limit": "time limit reached, not certified",
-            "interrupted": "stopped, not certified",
-            "infeasible": "no feasible design",
-        }.get(res.status, res.status.replace("_", " "))
+    def _idle_html(self) -> str:
+        return "pick a target and press <b>Run</b>; then step through the tree and click its nodes"
+
+    def _done_html(self, res: InversionResult, color: str, word: str) -> str:
         counts = (
             ""
             if self.tree is None
             else ", ".join(f"{k} {v}" for k, v in self.tree.counts().items() if v)
         )
         design = "no design found" if res.x is None else "design kept"
-        self.status.value = (
+        return (
             f"<span class='nsm-state' data-state='done' data-status='{res.status}'>"
             f"<b style='color:{color}'>{html.escape(res.status)}</b></span>"
-            f" ({html.escape(word)}) · objective {_fmt(res.objective)} · bound {_fmt(res.bound)}"
-            f" · <span class='nsm-gap'>gap {_fmt_gap(res.gap)}</span> · {res.seconds:.2f} s"
+            f" ({html.escape(word)}) · {_done_numbers(res)}"
             f" · <span class='nsm-nodes'>{res.nodes} nodes</span> ({counts}) · {design}"
         )
-
-    def _require_idle(self) -> None:
-        if self.running:
-            raise RuntimeError("stop the running search first")
 
     # ------------------------------------------------------------------------------------------
     # callbacks (widget thread)

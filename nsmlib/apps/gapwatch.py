@@ -28,8 +28,6 @@ logic is tested without a browser::
 from __future__ import annotations
 
 import html
-import threading
-import time
 from typing import Any
 
 import ipywidgets as w
@@ -39,13 +37,12 @@ import traitlets
 from nsmlib import problem as problem_module
 from nsmlib import surrogates
 from nsmlib.apps._figure import FigureMixin
+from nsmlib.apps._runner import REDRAW_S, BackgroundRunMixin, _done_numbers
 from nsmlib.apps._settings import (
     FIG_HEIGHT,
     FIG_WIDTH,
-    FIGURE_ACK_TIMEOUT_S,
     _fmt,
     _fmt_gap,
-    _kernel_loop,
     _row,
     _sync_figure_state,
 )
@@ -65,8 +62,6 @@ MODES: dict[str, tuple[str, dict[str, Any]]] = {
 }
 #: flat gray targets offered for reflectance surrogates
 GRAY_LEVELS = (0.2, 0.45, 0.7)
-#: seconds between two redraws while solving (at most 5 per second)
-REDRAW_S = 0.2
 #: std of the perturbation of the "unreachable" preset, relative to the output range
 NOISE = 0.15
 #: incumbent sources with a marker trace in the gap panel
@@ -78,7 +73,7 @@ def available_modes() -> list[str]:
     return [m for m, (_, opts) in MODES.items() if opts["method"] in problem_module.METHODS]
 
 
-class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
+class GapWatchApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTraits):
     """Start a solve and watch its incumbent and bound; the widget is :attr:`widget`.
 
     Parameters
@@ -114,6 +109,8 @@ class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
     updates : int
         Live redraws of the running (or last) solve.
     """
+
+    _ticker_name = "nsm-gapwatch"
 
     mode = traitlets.Unicode("milp")
     running = traitlets.Bool(False)
@@ -152,24 +149,9 @@ class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             "seed": int(seed),
             "gradient_start": bool(gradient_start),
         }
-        self._lock = threading.Lock()
-        self._render_lock = threading.RLock()
-        self._live: list[TracePoint] = []
-        self._handle: Any = None
-        self._ticker: threading.Thread | None = None
-        self._finished = threading.Event()
-        self._finished.set()
-        self._outcome_ready = threading.Event()
-        self._render_pending = False
-        self._direct = False
-        self._loop = _kernel_loop()
-        self._t_start = 0.0
+        self._init_runner(time_limit)
         self._run_mode = mode
-        self._run_limit = float(time_limit)
         self._syncing = False
-        self._stopping = False
-        self.updates = 0
-        self.error: BaseException | None = None
         self.preset_design: np.ndarray | None = None
         self.sliders: list = []  # TargetMixin's; this app sets targets by preset only
         self._target = np.zeros(0)
@@ -441,41 +423,9 @@ class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
     # ------------------------------------------------------------------------------------------
     # running
     # ------------------------------------------------------------------------------------------
-    def run(self, blocking: bool = False) -> InversionResult | None:
-        """Start a solve of the current target in the current mode.
-
-        Parameters
-        ----------
-        blocking
-            Wait for the result (the figure updates as in the app).
-
-        Returns
-        -------
-        InversionResult or None
-            The result when ``blocking`` (``None`` if the solve failed: see :attr:`error`).
-        """
-        if self.running:
-            raise RuntimeError("a solve is already running; stop it first")
+    def _problem(self) -> InverseProblem:
         s = self.surrogate
-        opts = self.solve_options()
-        self._run_mode, self._run_limit = self.mode, float(opts["time_limit"])
-        with self._lock:
-            self._live = []
-        self.updates = 0
-        self._stopping = False
-        self.error = None
-        self.result = None
-        self._direct = False
-        self._render_pending = False
-        self._finished = threading.Event()
-        self._outcome_ready = threading.Event()
-        self._t_start = time.perf_counter()
-        self.state = "running"
-        self.running = True
-        self._clear_prediction()
-        self._draw_design(None)
-        self.details.value = ""
-        problem = InverseProblem(
+        return InverseProblem(
             s.network,
             self.target,
             s.lower,
@@ -483,31 +433,12 @@ class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             bounds=self.bounds_method,
             **s.design_constraints(),
         )
-        self._handle = problem.start(**opts)
-        self._render_live()
-        self._ticker = threading.Thread(target=self._tick, name="nsm-gapwatch", daemon=True)
-        self._ticker.start()
-        return self.wait() if blocking else None
 
-    def stop(self) -> None:
-        """Ask the running solve to stop; the best design so far is kept."""
-        if self.running and self._handle is not None:
-            self._stopping = True
-            self._handle.stop()
-            self.stop_button.disabled = True
-
-    def wait(self, timeout: float | None = None) -> InversionResult | None:
-        """Wait for the running solve and its final redraw; returns :attr:`result`."""
-        if self._ticker is None:
-            return self.result
-        if threading.current_thread() is threading.main_thread():
-            self._direct = True  # the kernel loop cannot run while we block it
-            if not self._outcome_ready.wait(timeout):
-                return None
-            self._finish_once()
-        elif not self._finished.wait(timeout):
-            return None
-        return self.result
+    def _clear_run_view(self) -> None:
+        self._run_mode = self.mode
+        self._clear_prediction()
+        self._draw_design(None)
+        self.details.value = ""
 
     def reset(self) -> None:
         """Stop any solve and restore the defaults."""
@@ -525,65 +456,6 @@ class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             self._syncing = False
         self.select_surrogate(d["surrogate"], preset=d["preset"])
 
-    @property
-    def trace(self) -> list[TracePoint]:
-        """Progress events of the running (or last) solve received so far."""
-        with self._lock:
-            return list(self._live)
-
-    def _drain(self) -> None:
-        got = self._handle.events() if self._handle is not None else []
-        if got:
-            with self._lock:
-                self._live.extend(got)
-
-    def _tick(self) -> None:
-        """Ticker thread: collect events, ask for a redraw at most every :data:`REDRAW_S`."""
-        handle = self._handle
-        while not handle.done:
-            time.sleep(REDRAW_S)
-            self._drain()
-            if not handle.done and not self._render_pending:
-                self._render_pending = True
-                self._on_ui(self._render_live_once)
-        self._drain()
-        self._outcome_ready.set()
-        self._on_ui(self._finish_once)
-        time.sleep(FIGURE_ACK_TIMEOUT_S + 0.5)  # a dead browser model: rebuild the figure
-        self._on_ui(self._check_figure)
-
-    def _on_ui(self, fn: Any) -> None:
-        """Run ``fn`` on the kernel's thread (directly without a kernel loop)."""
-        loop = self._loop
-        if loop is None or self._direct or threading.current_thread() is threading.main_thread():
-            fn()
-        else:
-            loop.add_callback(fn)
-
-    def _render_live_once(self) -> None:
-        self._render_pending = False
-        if self._outcome_ready.is_set():
-            return
-        try:
-            self._render_live()
-        except Exception:  # a failed redraw must not stop the solve
-            pass
-
-    def _finish_once(self) -> None:
-        with self._render_lock:
-            if self._finished.is_set():
-                return
-            try:
-                try:
-                    res = self._handle.result(timeout=0)
-                    err = None
-                except BaseException as exc:  # shown in the status line
-                    res, err = None, exc
-                self._finish(res, err)
-            finally:
-                self.running = False
-                self._finished.set()
-
     # ------------------------------------------------------------------------------------------
     # rendering
     # ------------------------------------------------------------------------------------------
@@ -598,35 +470,30 @@ class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
                 tr.x, tr.y = d["x"], d["y"]
         self._note_figure_sent()
 
-    def _render_live(self) -> None:
-        with self._render_lock:
-            if self._finished.is_set() and self.state != "running":
-                return
-            trace = self.trace
-            elapsed = time.perf_counter() - self._t_start
-            self.updates += 1
-            self._draw_gap(trace, until=elapsed)
-            inc = min((p.incumbent for p in trace), default=np.inf)
-            bnd = max((p.bound for p in trace), default=-np.inf)
-            nodes = max((p.nodes for p in trace), default=0)
-            if self._stopping:
-                stage = "stopping at the solver's next checkpoint…"
-            elif not trace:
-                stage = "bounds and model…"
-            elif not np.isfinite(inc):
-                stage = "searching for a first design…"
-            else:
-                stage = "branch and bound…"
-            self.status.value = (
-                f"<span class='nsm-state' data-state='running' data-updates='{self.updates}'>"
-                "<b style='color:#1f77b4'>running</b></span>"
-                f" · {html.escape(MODES[self._run_mode][0])}"
-                f" · {elapsed:.1f} s of {self._run_limit:.0f} s · incumbent {_fmt(inc)}"
-                f" · bound {_fmt(bnd)} · gap {_fmt_gap(relative_gap(inc, bnd))}"
-                f" · nodes {nodes} · {self._sources_text(trace)}"
-                f" · <span class='nsm-updates'>update {self.updates}</span>"
-                f" · <span style='color:#666'>{stage}</span>"
-            )
+    def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
+        self._draw_gap(trace, until=elapsed)
+
+    def _live_status(
+        self, trace: list[TracePoint], elapsed: float, inc: float, bnd: float, nodes: int
+    ) -> str:
+        if self._stopping:
+            stage = "stopping at the solver's next checkpoint…"
+        elif not trace:
+            stage = "bounds and model…"
+        elif not np.isfinite(inc):
+            stage = "searching for a first design…"
+        else:
+            stage = "branch and bound…"
+        return (
+            f"<span class='nsm-state' data-state='running' data-updates='{self.updates}'>"
+            "<b style='color:#1f77b4'>running</b></span>"
+            f" · {html.escape(MODES[self._run_mode][0])}"
+            f" · {elapsed:.1f} s of {self._run_limit:.0f} s · incumbent {_fmt(inc)}"
+            f" · bound {_fmt(bnd)} · gap {_fmt_gap(relative_gap(inc, bnd))}"
+            f" · nodes {nodes} · {self._sources_text(trace)}"
+            f" · <span class='nsm-updates'>update {self.updates}</span>"
+            f" · <span style='color:#666'>{stage}</span>"
+        )
 
     @staticmethod
     def _sources_text(trace: list[TracePoint]) -> str:
@@ -635,14 +502,7 @@ class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             return "no design yet"
         return "incumbents: " + ", ".join(f"{s} {len(d['x'])}" for s, d in marks.items())
 
-    def _finish(self, res: InversionResult | None, err: BaseException | None) -> None:
-        if res is None:
-            self.error = err
-            self.state = "error"
-            self._render_status()
-            return
-        with self._lock:
-            self._live = list(res.trace)
+    def _show_result(self, res: InversionResult) -> None:
         self._draw_gap(res.trace, until=res.seconds)
         if res.x is not None:
             self._draw_prediction(res)
@@ -652,38 +512,18 @@ class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
         self.state = "done"
         self._render_status()
 
-    def _render_status(self) -> None:
-        if self.state == "error":
-            msg = html.escape(f"{type(self.error).__name__}: {self.error}")
-            self.status.value = (
-                "<span class='nsm-state' data-state='error' data-status='error'>"
-                f"<b style='color:#d62728'>error</b></span> · {msg}"
-            )
-            return
-        res = self.result
-        if res is None:
-            if not self.running:
-                self.status.value = (
-                    "<span class='nsm-state' data-state='idle'><b>ready</b></span> · pick a "
-                    "mode and press <b>Start</b> to watch the incumbent and the bound close in"
-                )
-            return
-        color = {"optimal": "#2ca02c"}.get(res.status, "#ff7f0e")
-        word = {
-            "optimal": "certified optimal",
-            "time_limit": "time limit reached, not certified",
-            "interrupted": "stopped, not certified",
-            "infeasible": "no feasible design",
-        }.get(res.status, res.status.replace("_", " "))
+    def _idle_html(self) -> str:
+        return "pick a mode and press <b>Start</b> to watch the incumbent and the bound close in"
+
+    def _done_html(self, res: InversionResult, color: str, word: str) -> str:
         nodes = max((p.nodes for p in res.trace), default=0)
         design = "no design found" if res.x is None else "design kept"
-        self.status.value = (
+        return (
             f"<span class='nsm-state' data-state='done' data-status='{res.status}' "
             f"data-updates='{self.updates}'>"
             f"<b style='color:{color}'>{html.escape(res.status)}</b></span>"
             f" ({html.escape(word)}) · {html.escape(MODES[self._run_mode][0])}"
-            f" · objective {_fmt(res.objective)} · bound {_fmt(res.bound)}"
-            f" · <span class='nsm-gap'>gap {_fmt_gap(res.gap)}</span> · {res.seconds:.2f} s"
+            f" · {_done_numbers(res)}"
             f" · nodes {nodes} · {self._sources_text(res.trace)} · {design}"
             f" · <span class='nsm-updates'>update {self.updates}</span>"
         )
@@ -703,10 +543,6 @@ class GapWatchApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             f"<div style='color:#555;margin-top:6px;font-size:90%'>method {res.method} · "
             f"{html.escape(res.message or '')}</div>"
         )
-
-    def _require_idle(self) -> None:
-        if self.running:
-            raise RuntimeError("stop the running solve first")
 
     # ------------------------------------------------------------------------------------------
     # callbacks (widget thread)
