@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-
 from nets import small_nets
+
 from nsmlib.baselines.adjoint import diagonal_start, neural_adjoint
 from nsmlib.baselines.tandem import train_tandem
 from nsmlib.design import DesignSpace
