@@ -112,6 +112,7 @@ class InverseProblem:
         self._bounds_spec = bounds
         self._bounds_budget = bounds_budget
         self._bounds: NetworkBounds | None = bounds if isinstance(bounds, NetworkBounds) else None
+        self.live_tree = None  # the branch-and-bound's tree while (and after) it runs
         self._milp: InverseMilp | None = None
         self._model = None
 
@@ -478,6 +479,9 @@ class InverseProblem:
         def relay(pt: TracePoint) -> None:
             emit(TracePoint(pt.seconds + offset, pt.incumbent, pt.bound, pt.source, pt.nodes))
 
+        from nsmlib.bab import Tree
+
+        self.live_tree = Tree()  # filled as the search runs (the branching explorer draws it)
         tb = time.perf_counter()
         res = branch_and_bound(
             self.network,
@@ -491,6 +495,7 @@ class InverseProblem:
             stop=stop,
             seed=seed,
             threads=threads or 1,
+            tree=self.live_tree,
             inject=None if stream is None else (lambda: (stream.poll() or (None,))[0]),
         )
         seconds = time.perf_counter() - t0

@@ -17,8 +17,9 @@ best value, status, split and its stable and unstable ReLUs.  For two inputs the
 draws the partition at the current step over the objective, the selected box highlighted; for
 more inputs it draws the selected box per input, scaled to the design box.
 
-The tree appears when the search ends: :func:`nsmlib.bab.branch_and_bound` keeps its
-:class:`~nsmlib.bab.tree.Tree` to itself until it returns, so the live view is the progress.
+While the search runs, the tree grows live (drawn from the problem's
+:attr:`~nsmlib.problem.InverseProblem.live_tree`, which the search fills); stepping and
+clicking work once it ends.
 
 The notebook ``apps/04-branching-explorer.ipynb`` only creates and displays
 :class:`BranchingExplorerApp`; the logic is tested without a browser::
@@ -447,7 +448,10 @@ class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitle
 
     def _problem(self) -> InverseProblem:
         s = self.surrogate
-        return InverseProblem(s.network, self.target, s.lower, s.upper, **s.design_constraints())
+        self._live_problem = InverseProblem(
+            s.network, self.target, s.lower, s.upper, **s.design_constraints()
+        )
+        return self._live_problem
 
     def _clear_run_view(self) -> None:
         self._clear_search()
@@ -615,6 +619,20 @@ class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitle
 
     def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
         self._draw_progress(trace, until=elapsed)
+        tree = getattr(getattr(self, "_live_problem", None), "live_tree", None)
+        if tree is None or not len(tree):
+            return
+        pos = bp.tree_layout(tree, MAX_TREE_NODES)
+        if not pos:
+            return
+        data = bp.tree_step_data(tree, pos, len(pos) - 1)
+        with self.figure.batch_update():
+            e, n = self._trace("edges"), self._trace("nodes")
+            e.x, e.y = data["edge_x"], data["edge_y"]
+            n.x, n.y = data["x"], data["y"]
+            n.marker.color = data["colour"]
+            n.customdata, n.text = data["ids"], data["text"]
+        self._note_figure_sent()
 
     def _live_status(
         self, trace: list[TracePoint], elapsed: float, inc: float, bnd: float, nodes: int
@@ -622,7 +640,7 @@ class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitle
         stage = (
             "stopping after the current batch…"
             if self._stopping
-            else "branch and bound… (the tree is drawn when the search ends)"
+            else "branch and bound… (the tree grows; step through it when it ends)"
         )
         return (
             f"<span class='nsm-state' data-state='running' data-updates='{self.updates}'>"

@@ -127,6 +127,7 @@ def branch_and_bound(
     batch: int = 64,
     max_nodes: int | None = None,
     record_tree: bool = True,
+    tree: Tree | None = None,
     threads: int = 1,
     inject: Callable[[], np.ndarray | None] | None = None,
 ) -> BabResult:
@@ -162,6 +163,9 @@ def branch_and_bound(
         Stop after this many nodes (status ``time_limit``).
     record_tree
         Keep every node in :attr:`BabResult.tree`.
+    tree
+        A :class:`~nsmlib.bab.tree.Tree` to record into (it fills while the search runs, so a
+        live view can draw it); ``None`` makes a new one.
     threads
         torch threads during the search.
     inject
@@ -181,7 +185,10 @@ def branch_and_bound(
     T = _targets(network, targets)
     k, n = T.shape[0], space.n
     starts = _starts(start, k, n)
-    tree = Tree() if record_tree else None
+    if record_tree:
+        tree = tree if tree is not None else Tree()
+    else:
+        tree = None
     try:
         space.check_feasible()
     except InfeasibleDesignError as exc:

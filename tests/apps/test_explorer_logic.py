@@ -143,3 +143,18 @@ def test_stop_interrupts_and_keeps_a_design():
     assert len(_fig(app)["nodes"].x) == min(len(app.tree), len(app._pos))
     app.select_node(0)
     assert "data-node='0'" in app.info.value and not app.running
+
+
+def test_the_tree_grows_while_the_search_runs():
+    app = BranchingExplorerApp("spectral-4ink", time_limit=30)
+    app.set_target_preset("gray-0.2")
+    app.run(blocking=False)
+    seen_live = 0
+    deadline = time.time() + 30
+    while app.running and time.time() < deadline:
+        seen_live = max(seen_live, len(_fig(app)["nodes"].x or []))
+        time.sleep(0.1)
+    res = app.wait(60)
+    assert res is not None and res.tree is not None
+    assert seen_live > 1, "no tree drawn before the search ended"
+    assert seen_live <= len(res.tree)
