@@ -46,6 +46,9 @@ from nsmlib.start import starting_designs
 METHODS = ("auto", "milp", "bab", "enumeration")
 BAB_MAX_INPUTS = 8
 """``method="auto"`` picks the branch-and-bound when at most this many inputs are free."""
+BAB_SHARE = 0.5
+"""Under ``method="auto"``, the branch-and-bound gets this share of the time limit; if it has
+not certified by then, the MILP continues from its design and the better bound certifies."""
 BAB_START_BUDGET = 1.0
 """Seconds of gradient search for the branch-and-bound's starting design."""
 
@@ -254,9 +257,11 @@ class InverseProblem:
             (every grid point; fully discrete spaces only) or ``"auto"``: enumeration when
             every input is on a grid of at most :data:`~nsmlib.enumeration.ENUMERATION_LIMIT`
             points, else the branch-and-bound when at most :data:`BAB_MAX_INPUTS` inputs are
-            free and it handles the constraints, else the MILP (always the MILP once a Pyomo
-            model was touched, and for the hybrid).  The result's ``method`` says which
-            answered.
+            free and it handles the constraints (for :data:`BAB_SHARE` of the time limit; if
+            it has not certified by then, the MILP goes on from its design and the better of
+            the two valid bounds is kept: ``method="bab+milp"``), else the MILP (always the
+            MILP once a Pyomo model was touched, and for the hybrid).  The result's ``method``
+            says which answered.
         on_progress
             Called with each :class:`TracePoint` (incumbent or bound change).
         stop
@@ -332,9 +337,10 @@ class InverseProblem:
                 if method == "bab":
                     note = f"{exc}; the MILP answered"
             else:
-                return self._solve_bab(
+                portfolio = method == "auto"
+                first = self._solve_bab(
                     t0,
-                    time_limit,
+                    BAB_SHARE * time_limit if portfolio else time_limit,
                     mip_gap,
                     abs_gap,
                     start,
@@ -345,6 +351,13 @@ class InverseProblem:
                     trace,
                     hybrid,
                 )
+                stopped = stop is not None and stop.is_set()
+                if not portfolio or first.certified or first.x is None or stopped:
+                    return first
+                return self._milp_after_bab(
+                    first, t0, time_limit, threads, mip_gap, abs_gap, seed, path, solver,
+                    stop, log, trace, emit, timings,
+                )  # fmt: skip
 
         stream = None
         if hybrid:
@@ -377,6 +390,43 @@ class InverseProblem:
         if note:
             result.message = f"{note} ({result.message})" if result.message else note
         return result
+
+    def _milp_after_bab(
+        self, first, t0, time_limit, threads, mip_gap, abs_gap, seed, path, solver, stop, log,
+        trace, emit, timings,
+    ) -> InversionResult:  # fmt: skip
+        """The ``auto`` portfolio's second half: the MILP from the branch-and-bound's design,
+        for the time left; both dual bounds are valid everywhere, so the better one certifies.
+        """
+        floor, best = first.bound, first.objective
+
+        def merged(pt: TracePoint) -> None:
+            emit(
+                TracePoint(
+                    pt.seconds, min(pt.incumbent, best), max(pt.bound, floor), pt.source, pt.nodes
+                )
+            )
+
+        deadline = t0 + float(time_limit)
+        xs = np.atleast_2d(first.x)
+        res = self._solve_milp(
+            t0, deadline, timings, trace, merged, time_limit, threads, mip_gap, abs_gap,
+            xs, True, seed, path, solver, stop, log, None,
+        )  # fmt: skip
+        bound = max(res.bound, floor)
+        gap = relative_gap(res.objective, bound, abs_gap)
+        status = res.status
+        if gap <= max(mip_gap, 1e-9) * 1.0001 and res.x is not None:
+            status = "optimal"
+        how = "the MILP certified it" if status == "optimal" else "neither certified it"
+        message = (
+            f"branch-and-bound for {first.seconds:.1f} s ({first.nodes} nodes, gap "
+            f"{100 * first.gap:.3g} %), then the MILP from its design; {how} ({res.message})"
+        )
+        res.status, res.bound, res.gap, res.method = status, bound, gap, "bab+milp"
+        res.message, res.tree = message, first.tree
+        res.timings["bab"] = first.timings.get("bab", first.seconds)
+        return res
 
     def _adjoint_stream(self, hybrid, seed: int):
         """The neural adjoint in its own process (:mod:`nsmlib.hybrid`) when ``hybrid``."""

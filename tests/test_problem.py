@@ -164,3 +164,27 @@ def test_network_without_unstable_relus_is_an_lp_and_solves():
     for start in (None, "gradient"):
         res = invert(dead, np.full(31, 0.3), 0, 1, bounds="ibp", start=start, time_limit=20)
         assert res.binaries == 0 and res.status == "optimal"
+
+
+def test_auto_hands_over_from_the_branch_and_bound_to_the_milp():
+    """A shallow 8-input net where input splitting stalls (measured: 18,000 nodes, gap 9 % in
+    6 s) and HiGHS certifies in seconds: ``auto`` gives the search half the time, then the MILP
+    starts from its design, and the better of the two valid bounds is kept."""
+    from nsmlib.surrogates import load
+
+    s = load("scaling-width-100")
+    rng = np.random.default_rng(0)
+    x = s.lower + rng.random(8) * (s.upper - s.lower)
+    t = s.network.forward(x[None])[0] + 0.05 * np.sin(np.linspace(0, 6, 31))
+    alone = InverseProblem(s.network, t, s.lower, s.upper).solve(
+        time_limit=3, threads=1, method="bab"
+    )
+    res = InverseProblem(s.network, t, s.lower, s.upper).solve(time_limit=8, threads=1)
+    assert not alone.certified
+    assert res.method == "bab+milp" and "then the MILP" in res.message
+    assert res.objective <= alone.objective + 1e-9 and res.bound >= 0
+    assert res.bound <= res.objective + 1e-9
+    bounds = [p.bound for p in res.trace]
+    assert all(a <= b + 1e-12 for a, b in zip(bounds, bounds[1:], strict=False))
+    pred = s.network.forward(res.x[None])[0]
+    assert abs(res.objective - np.abs(pred - t).sum()) < 1e-9
