@@ -281,6 +281,42 @@ def ratios(rows: list[dict], ours: str = "milp", theirs: str = "omlt") -> dict:
     return out
 
 
+def _secs(v) -> float:
+    return float("inf") if v is None else float(v)
+
+
+def bab_vs_milp(rows: list[dict]) -> list[str]:
+    """Per problem: inputs, certified counts and median seconds to a certificate of ``bab``
+    and ``milp`` (``inf`` where not certified), and their ratio where both certify."""
+    out = [
+        "| problem | inputs | bab certified | bab s to cert | milp certified | milp s to cert "
+        "| bab / milp (both certify) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    per: dict = {}
+    for (prob, _, _), pr in by_target(rows).items():
+        a, b = pr.get("bab"), pr.get("milp")
+        if a and b:
+            per.setdefault(prob, []).append((a, b))
+    for prob, pairs in per.items():
+        shape = pairs[0][0].get("shape", "")
+        inputs = shape.split("-")[0] if shape else "?"
+        sec = [(_secs(a["t_cert_s"]), _secs(b["t_cert_s"])) for a, b in pairs]
+        both = [x / max(y, 1e-9) for (x, y), (a, b) in zip(sec, pairs, strict=True)
+                if a["certified"] and b["certified"]]  # fmt: skip
+        fell = {a["note"] for a, _ in pairs if a.get("note")}
+        note = f" (bab answered by: {', '.join(sorted(fell))})" if fell else ""
+        n_a = sum(a["certified"] for a, _ in pairs)
+        n_b = sum(b["certified"] for _, b in pairs)
+        ratio = f"{np.median(both):.3g}" if both else "-"
+        t_a, t_b = np.median([x for x, _ in sec]), np.median([y for _, y in sec])
+        out.append(
+            f"| {prob}{note} | {inputs} | {n_a}/{len(pairs)} | {t_a:.3g} "
+            f"| {n_b}/{len(pairs)} | {t_b:.3g} | {ratio} |"
+        )
+    return out
+
+
 def cross_check(rows: list[dict]) -> list[str]:
     """Warnings where two certifying peers disagree on the optimum by more than 1e-5."""
     warn = []
@@ -349,6 +385,9 @@ def write_report(args, rows, notes, verdicts, path: Path) -> None:
         else:
             lines += [f"{ours}: no target was certified by both."]
         lines += [""]
+    if "bab" in peer_names and "milp" in peer_names:
+        lines += ["## nsmlib's branch-and-bound against HiGHS on the MILP", ""]
+        lines += bab_vs_milp(rows) + [""]
     warns = cross_check(rows)
     lines += [
         "## Cross-check of the optima",
