@@ -26,12 +26,14 @@ STATUS_WORDS = {
 
 class BackgroundRunMixin:
     """A solve through :meth:`InverseProblem.start <nsmlib.problem.InverseProblem.start>` off
-    the widget thread, redrawn by a ticker thread at most every :data:`REDRAW_S`.
+    the widget thread, redrawn by a ticker thread at most every :attr:`_redraw_s` seconds.
 
-    The app provides ``solve_options()`` (with a ``time_limit``), the traits ``running``,
-    ``state`` and ``result``, the widgets ``status`` and ``stop_button``, and the hooks
-    :meth:`_problem`, :meth:`_clear_run_view`, :meth:`_draw_live`, :meth:`_live_status`,
-    :meth:`_show_result`, :meth:`_idle_html` and :meth:`_done_html`.
+    The app provides ``solve_options()`` (with a ``time_limit``), the traits ``running`` (or
+    the one :attr:`_busy_trait` names), ``state`` and ``result``, the widgets ``status`` and
+    ``stop_button``, and the hooks :meth:`_problem`, :meth:`_clear_run_view`,
+    :meth:`_draw_live`, :meth:`_live_status`, :meth:`_show_result`, :meth:`_idle_html` and
+    :meth:`_done_html` (and :meth:`_start_run` where the run does not start as
+    ``_problem().start(**opts)``).
     """
 
     #: what the app calls a run in its messages
@@ -40,6 +42,12 @@ class BackgroundRunMixin:
     _ticker_name = "nsm-run"
     #: collect the last progress events once the run ended, before finishing it
     _drain_when_done = True
+    #: the Bool trait that is true while a run goes on
+    _busy_trait = "running"
+    #: the value of ``state`` while a run goes on
+    _running_state = "running"
+    #: seconds between two redraws while a run goes on
+    _redraw_s = REDRAW_S
 
     def _init_runner(self, time_limit: float) -> None:
         self._lock = threading.Lock()
@@ -59,7 +67,19 @@ class BackgroundRunMixin:
         self.updates = 0
         self.error: BaseException | None = None
 
+    @property
+    def _busy(self) -> bool:
+        return bool(getattr(self, self._busy_trait))
+
+    @_busy.setter
+    def _busy(self, value: bool) -> None:
+        setattr(self, self._busy_trait, value)
+
     # -- hooks -------------------------------------------------------------------------------
+    def _start_run(self, opts: dict[str, Any]) -> Any:
+        """Start the solve with ``opts``; returns its :class:`~nsmlib.progress.SolveRun`."""
+        return self._problem().start(**opts)
+
     def _problem(self) -> InverseProblem:
         """The problem a run starts (the current surrogate and target)."""
         raise NotImplementedError
@@ -102,7 +122,7 @@ class BackgroundRunMixin:
         InversionResult or None
             The result when ``blocking`` (``None`` if the solve failed: see :attr:`error`).
         """
-        if self.running:
+        if self._busy:
             raise RuntimeError(f"a {self._run_noun} is already running; stop it first")
         opts = self.solve_options()
         self._run_limit = float(opts["time_limit"])
@@ -118,9 +138,9 @@ class BackgroundRunMixin:
         self._outcome_ready = threading.Event()
         self._clear_run_view()
         self._t_start = time.perf_counter()
-        self.state = "running"
-        self.running = True
-        self._handle = self._problem().start(**opts)
+        self.state = self._running_state
+        self._busy = True
+        self._handle = self._start_run(opts)
         self._render_live()
         self._ticker = threading.Thread(target=self._tick, name=self._ticker_name, daemon=True)
         self._ticker.start()
@@ -128,7 +148,7 @@ class BackgroundRunMixin:
 
     def stop(self) -> None:
         """Ask the running solve to stop; the best design so far is kept."""
-        if self.running and self._handle is not None:
+        if self._busy and self._handle is not None:
             self._stopping = True
             self._handle.stop()
             self.stop_button.disabled = True
@@ -153,7 +173,7 @@ class BackgroundRunMixin:
             return list(self._live)
 
     def _require_idle(self) -> None:
-        if self.running:
+        if self._busy:
             raise RuntimeError(f"stop the running {self._run_noun} first")
 
     # -- ticker thread -----------------------------------------------------------------------
@@ -164,10 +184,10 @@ class BackgroundRunMixin:
                 self._live.extend(got)
 
     def _tick(self) -> None:
-        """Ticker thread: collect events, ask for a redraw at most every :data:`REDRAW_S`."""
+        """Ticker thread: collect events, ask for a redraw at most every :attr:`_redraw_s`."""
         handle = self._handle
         while not handle.done:
-            time.sleep(REDRAW_S)
+            time.sleep(self._redraw_s)
             self._drain()
             if not handle.done and not self._render_pending:
                 self._render_pending = True
@@ -207,13 +227,13 @@ class BackgroundRunMixin:
                     res, err = None, exc
                 self._finish(res, err)
             finally:
-                self.running = False
+                self._busy = False
                 self._finished.set()
 
     # -- rendering ---------------------------------------------------------------------------
     def _render_live(self) -> None:
         with self._render_lock:
-            if self._finished.is_set() and self.state != "running":
+            if self._finished.is_set() and self.state != self._running_state:
                 return
             trace = self.trace
             elapsed = time.perf_counter() - self._t_start
@@ -243,7 +263,7 @@ class BackgroundRunMixin:
             return
         res = self.result
         if res is None:
-            if not self.running:
+            if not self._busy:
                 self.status.value = (
                     f"<span class='nsm-state' data-state='idle'><b>ready</b></span> · "
                     f"{self._idle_html()}"

@@ -19,7 +19,6 @@ the logic lives here so it can be tested without a browser::
 from __future__ import annotations
 
 import html
-import threading
 import time
 from typing import Any
 
@@ -29,27 +28,27 @@ import traitlets
 
 from nsmlib import surrogates
 from nsmlib.problem import InverseProblem
+from nsmlib.progress import SolveRun
 from nsmlib.result import InversionResult
 from nsmlib.solvers.highs import TracePoint, relative_gap
 
 __all__ = ["PRESETS", "InversionApp"]
 from nsmlib.apps._figure import FigureMixin
+from nsmlib.apps._runner import BackgroundRunMixin, _done_numbers
 from nsmlib.apps._settings import (
     DEFAULT_PRESET,
     DEFAULT_TIME_LIMIT,
-    FIGURE_ACK_TIMEOUT_S,
     PRESETS,
     REFRESH_S,
     _fmt,
     _fmt_gap,
-    _kernel_loop,
     _row,
     _sync_figure_state,
 )
 from nsmlib.apps._targets import TargetMixin
 
 
-class InversionApp(TargetMixin, FigureMixin, traitlets.HasTraits):
+class InversionApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTraits):
     """Pick a surrogate, set a target, solve and certify; the widget is :attr:`widget`.
 
     Parameters
@@ -77,6 +76,11 @@ class InversionApp(TargetMixin, FigureMixin, traitlets.HasTraits):
     widget : ipywidgets.VBox
         The whole app.
     """
+
+    _ticker_name = "nsm-inversion-refresh"
+    _busy_trait = "solving"
+    _running_state = "solving"
+    _redraw_s = REFRESH_S
 
     solving = traitlets.Bool(False)
     result = traitlets.Any(None, allow_none=True)
@@ -108,26 +112,12 @@ class InversionApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             "seed": int(seed),
         }
         self._syncing = False  # True while code (not the user) moves the target sliders
-        self._lock = threading.Lock()
-        self._live_trace: list[TracePoint] = []
-        self._dirty = False
-        self._stop_event: threading.Event | None = None
-        self._worker: threading.Thread | None = None
-        self._ticker: threading.Thread | None = None
-        self._outcome: tuple[InversionResult | None, BaseException | None] | None = None
-        self._outcome_ready = threading.Event()
-        self._finished = threading.Event()
-        self._finish_lock = threading.Lock()
-        self._render_pending = False
-        self._direct = False
-        self._loop = _kernel_loop()
+        self._init_runner(time_limit)
         self._last_target_draw = 0.0
         self._target_draw_pending = False
-        self._t_start = 0.0
         self._solve_target: np.ndarray | None = None
         self._target_edited = False
         self.preset_design: np.ndarray | None = None
-        self.error: BaseException | None = None
         self.sliders: list[w.FloatSlider] = []
         self._target = np.zeros(0)
         self._build_widgets(names)
@@ -333,43 +323,7 @@ class InversionApp(TargetMixin, FigureMixin, traitlets.HasTraits):
         InversionResult or None
             The result when ``blocking``; otherwise ``None`` (see :meth:`wait`).
         """
-        if self.solving:
-            raise RuntimeError("a solve is already running; stop it first")
-        s = self.surrogate
-        target = self.target
-        time_limit = self.time_limit
-        self._solve_target = target.copy()
-        self._target_edited = False
-        with self._lock:
-            self._live_trace = []
-            self._dirty = True
-        self._outcome = None
-        self._outcome_ready = threading.Event()
-        self._finished = threading.Event()
-        self._render_pending = False
-        self._direct = False
-        self.error = None
-        self._stop_event = threading.Event()
-        self._t_start = time.perf_counter()
-        self.result = None
-        self.state = "solving"
-        self.solving = True
-        self._clear_prediction()
-        self._render_live()
-        self._worker = threading.Thread(
-            target=self._run,
-            args=(s, target, time_limit, self._stop_event),
-            name="nsm-inversion-solve",
-            daemon=True,
-        )
-        self._ticker = threading.Thread(
-            target=self._tick, name="nsm-inversion-refresh", daemon=True
-        )
-        self._worker.start()
-        self._ticker.start()
-        if blocking:
-            return self.wait()
-        return None
+        return self.run(blocking=blocking)
 
     def stop(self) -> None:
         """Ask a running solve to stop; it returns the best design found so far.
@@ -377,37 +331,9 @@ class InversionApp(TargetMixin, FigureMixin, traitlets.HasTraits):
         HiGHS stops at its next interrupt check, which can take a few seconds; the status line
         says "stopping" meanwhile.
         """
-        if self._stop_event is not None and not self._stop_event.is_set():
-            self._stop_event.set()
-            if self.solving and not self._outcome_ready.is_set():
-                self.stop_button.disabled = True
-                self._on_ui(self._render_live_once)
-
-    def wait(self, timeout: float | None = None) -> InversionResult | None:
-        """Wait for the running solve (and its final redraw) to finish.
-
-        Parameters
-        ----------
-        timeout
-            Seconds to wait at most (``None``: no limit).
-
-        Returns
-        -------
-        InversionResult or None
-            The result, or ``None`` if it is not finished (or the solve failed: see
-            :attr:`error`).
-        """
-        if self._ticker is None:
-            return self.result
-        if threading.current_thread() is threading.main_thread():
-            # The kernel's event loop cannot run while we block it: redraw from here.
-            self._direct = True
-            if not self._outcome_ready.wait(timeout):
-                return None
-            self._finish_once()
-        elif not self._finished.wait(timeout):
-            return None
-        return self.result
+        super().stop()
+        if self.solving and not self._outcome_ready.is_set():
+            self._on_ui(self._render_live_once)
 
     def reset(self) -> None:
         """Stop any solve and restore the defaults (surrogate, preset, seed, time limit)."""
@@ -427,97 +353,39 @@ class InversionApp(TargetMixin, FigureMixin, traitlets.HasTraits):
         else:
             self.select_surrogate(d["surrogate"])
 
-    def _run(self, s: Any, target: np.ndarray, time_limit: float, stop: threading.Event) -> None:
-        """Solver thread: build and solve the problem, hand the outcome to the ticker."""
-        res: InversionResult | None = None
-        err: BaseException | None = None
-        try:
+    def solve_options(self) -> dict[str, Any]:
+        """What :meth:`solve` passes to :meth:`nsmlib.problem.InverseProblem.solve`."""
+        return {"time_limit": self.time_limit, "threads": self.threads}
+
+    def _start_run(self, opts: dict[str, Any]) -> SolveRun:
+        """Solve the surrogate and target of now; the problem is built in the solve's thread,
+        so that a failure shows in the status line."""
+        s, target = self.surrogate, self.target
+
+        def solve(**run: Any) -> InversionResult:
             problem = InverseProblem(
                 s.network, target, s.lower, s.upper, bounds="auto", **s.design_constraints()
             )
-            res = problem.solve(
-                time_limit=time_limit,
-                threads=self.threads,
-                on_progress=self._on_progress,
-                stop=stop,
-            )
-        except BaseException as exc:  # shown in the status line, never raised in a thread
-            err = exc
-        self._outcome = (res, err)
+            return problem.solve(**opts, **run)
 
-    def _on_progress(self, pt: TracePoint) -> None:
-        """Called from the solver thread with each trace point; just records it."""
-        with self._lock:
-            self._live_trace.append(pt)
-            self._dirty = True
+        return SolveRun(solve)
 
-    def _tick(self) -> None:
-        """Refresh thread: asks for a redraw at most every :data:`REFRESH_S`, then the final one.
-
-        The redraws themselves run on the kernel's thread (see :meth:`_on_ui`).
-        """
-        worker = self._worker
-        while worker is not None and worker.is_alive():
-            worker.join(REFRESH_S)
-            if worker.is_alive() and not self._render_pending:
-                self._render_pending = True
-                self._on_ui(self._render_live_once)
-        self._outcome_ready.set()
-        self._on_ui(self._finish_once)
-        # the final redraw may be the first edit a dead browser model drops: check it later
-        time.sleep(FIGURE_ACK_TIMEOUT_S + 0.5)
-        self._on_ui(self._check_figure)
-
-    def _on_ui(self, fn: Any) -> None:
-        """Run ``fn`` on the kernel's main thread (directly when there is no kernel loop).
-
-        Widget state must change on the thread that handles the browser's messages: a widget
-        receiving a message holds its trait notifications, and a change made from another
-        thread meanwhile (plotly's one-off ``_py2js_*`` messages) would be lost.
-        """
-        loop = self._loop
-        if loop is None or self._direct or threading.current_thread() is threading.main_thread():
-            fn()
-        else:
-            loop.add_callback(fn)
-
-    def _render_live_once(self) -> None:
-        self._render_pending = False
-        if self._finished.is_set() or self._outcome_ready.is_set():
-            return
-        try:
-            self._render_live()
-        except Exception:  # a failed redraw must not stop the solve
-            pass
-
-    def _finish_once(self) -> None:
-        """Draw the final result once, whichever thread gets here first."""
-        with self._finish_lock:
-            if self._finished.is_set():
-                return
-            res, err = self._outcome if self._outcome is not None else (None, None)
-            try:
-                self._finish(res, err)
-            finally:
-                self.solving = False
-                self._finished.set()
+    def _clear_run_view(self) -> None:
+        self._solve_target = self.target
+        self._target_edited = False
+        self._clear_prediction()
 
     # ------------------------------------------------------------------------------------------
     # rendering
     # ------------------------------------------------------------------------------------------
-    def _elapsed(self) -> float:
-        return time.perf_counter() - self._t_start
-
-    def _render_live(self) -> None:
-        with self._lock:
-            trace = list(self._live_trace)
-            dirty, self._dirty = self._dirty, False
-        elapsed = self._elapsed()
-        if dirty or trace:
+    def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
+        if trace or self.updates <= 1:  # nothing new to draw before the first trace point
             self._draw_gap(trace, until=elapsed)
-        inc = trace[-1].incumbent if trace else np.inf
-        bnd = max((p.bound for p in trace), default=-np.inf)
-        if self._stop_event is not None and self._stop_event.is_set():
+
+    def _live_status(
+        self, trace: list[TracePoint], elapsed: float, inc: float, bnd: float, nodes: int
+    ) -> str:
+        if self._stopping:
             stage = "stopping at the solver's next checkpoint…"
         elif not trace:
             stage = "computing bounds and a starting design…"
@@ -525,65 +393,42 @@ class InversionApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             stage = "building the MILP…"
         else:
             stage = "branch and bound…"
-        self.status.value = (
+        return (
             "<span class='nsm-state' data-state='solving'>"
             "<b style='color:#1f77b4'>solving</b></span>"
-            f" · {elapsed:.1f} s of {self.time_limit:.0f} s · incumbent {_fmt(inc)}"
+            f" · {elapsed:.1f} s of {self._run_limit:.0f} s · incumbent {_fmt(inc)}"
             f" · bound {_fmt(bnd)} · gap {_fmt_gap(relative_gap(inc, bnd))}"
             f" · <span style='color:#666'>{stage}</span>"
         )
 
-    def _finish(self, res: InversionResult | None, err: BaseException | None) -> None:
-        if res is not None:
-            self._draw_gap(res.trace, until=res.seconds)
-            self._draw_prediction(res)
-            self._draw_design(res.x)
-            self.details.value = self._details_html(res)
-            self.result = res
-            self.state = "done"
-        else:
-            self.error = err
-            self.state = "error"
+    def _show_result(self, res: InversionResult) -> None:
+        self._draw_gap(res.trace, until=res.seconds)
+        self._draw_prediction(res)
+        self._draw_design(res.x)
+        self.details.value = self._details_html(res)
+        self.result = res
+        self.state = "done"
         self._render_status()
 
-    def _render_status(self) -> None:
-        if self.state == "error":
-            msg = html.escape(f"{type(self.error).__name__}: {self.error}")
-            self.status.value = (
-                "<span class='nsm-state' data-state='error' data-status='error'>"
-                f"<b style='color:#d62728'>error</b></span> · {msg}"
-            )
-            return
-        res = self.result
-        if res is None:
-            if not self.solving:
-                self.status.value = (
-                    "<span class='nsm-state' data-state='idle'><b>ready</b></span> · "
-                    "set a target and press <b>Solve</b> to find the design whose prediction "
-                    "is closest to it (L1), with a certificate of optimality"
-                )
-            return
-        color = {"optimal": "#2ca02c", "infeasible": "#d62728", "error": "#d62728"}.get(
-            res.status, "#ff7f0e"
+    def _idle_html(self) -> str:
+        return (
+            "set a target and press <b>Solve</b> to find the design whose prediction "
+            "is closest to it (L1), with a certificate of optimality"
         )
-        word = {
-            "optimal": "certified optimal",
-            "time_limit": "time limit reached, not certified",
-            "interrupted": "stopped, not certified",
-            "infeasible": "no feasible design",
-        }.get(res.status, res.status.replace("_", " "))
+
+    def _done_html(self, res: InversionResult, color: str, word: str) -> str:
+        if res.status in ("infeasible", "error"):
+            color = "#d62728"
         unstable = ", ".join(str(int(u)) for u in res.unstable)
         stale = (
             " · <b style='color:#ff7f0e'>target edited since this solve: press Solve</b>"
             if self._target_edited
             else ""
         )
-        self.status.value = (
+        return (
             f"<span class='nsm-state' data-state='done' data-status='{res.status}'>"
             f"<b style='color:{color}'>{html.escape(res.status)}</b></span>"
-            f" ({html.escape(word)}) · objective {_fmt(res.objective)}"
-            f" · bound {_fmt(res.bound)} · <span class='nsm-gap'>gap {_fmt_gap(res.gap)}</span>"
-            f" · {res.seconds:.2f} s · {res.binaries} binaries"
+            f" ({html.escape(word)}) · {_done_numbers(res)} · {res.binaries} binaries"
             f" · unstable ReLUs per layer [{unstable}]{stale}"
         )
 
@@ -618,10 +463,6 @@ class InversionApp(TargetMixin, FigureMixin, traitlets.HasTraits):
             f"<div style='color:#555;margin-top:6px;font-size:90%'>bounds: {res.bounds_method}"
             f" · timings: {timings}{err}</div>"
         )
-
-    def _require_idle(self) -> None:
-        if self.solving:
-            raise RuntimeError("stop the running solve first")
 
     @traitlets.observe("solving")
     def _on_solving(self, change: dict) -> None:
