@@ -84,43 +84,20 @@ class BabPathMixin:
     ) -> InversionResult:
         """nsmlib's input-splitting branch-and-bound (:mod:`nsmlib.bab`), fed by the neural
         adjoint's designs when ``hybrid``."""
-        from nsmlib.bab import branch_and_bound
-
         stream = self._adjoint_stream(hybrid, seed)
         try:
             return self._run_bab(
-                branch_and_bound,
-                t0,
-                time_limit,
-                mip_gap,
-                abs_gap,
-                start,
-                seed,
-                threads,
-                stop,
-                emit,
-                trace,
-                stream,
+                t0, time_limit, mip_gap, abs_gap, start, seed, threads, stop, emit, trace, stream
             )
         finally:
             if stream is not None:
                 stream.close()
 
     def _run_bab(
-        self,
-        branch_and_bound,
-        t0,
-        time_limit,
-        mip_gap,
-        abs_gap,
-        start,
-        seed,
-        threads,
-        stop,
-        emit,
-        trace,
-        stream,
+        self, t0, time_limit, mip_gap, abs_gap, start, seed, threads, stop, emit, trace, stream
     ) -> InversionResult:
+        from nsmlib.bab import Tree, branch_and_bound
+
         xs0 = None
         if isinstance(start, str) and start == "gradient":
             # short: the search finds its own incumbents; the start matters for reachable
@@ -137,8 +114,6 @@ class BabPathMixin:
 
         def relay(pt: TracePoint) -> None:
             emit(TracePoint(pt.seconds + offset, pt.incumbent, pt.bound, pt.source, pt.nodes))
-
-        from nsmlib.bab import Tree
 
         self.live_tree = Tree()  # filled as the search runs (the branching explorer draws it)
         tb = time.perf_counter()
