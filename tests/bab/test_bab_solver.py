@@ -195,3 +195,27 @@ def test_spectral_4ink_gray_certified(solve_options):
         assert res.objective <= milp.objective + tol
     assert res.bound <= milp.objective + 1e-9
     _sampled_objective_ok(s.network, t, res.tree, samples=16)
+
+
+def test_injected_designs_become_incumbents_and_are_traced():
+    """The hybrid's hook: designs handed in between batches improve the incumbent, the trace
+    marks them ``adjoint``, and the certificate is unchanged."""
+    from nsmlib.network import random_mlp
+
+    net = random_mlp([3, 12, 12, 4], seed=7)
+    x_star = np.array([0.3, 0.8, 0.5])
+    t = net.forward(x_star[None])  # reachable: x_star is optimal
+    space = DesignSpace.create(3, 0.0, 1.0)
+    calls = []
+
+    def inject():
+        calls.append(1)
+        return x_star[None] if len(calls) == 1 else None
+
+    res = branch_and_bound(net, t, space, time_limit=20, inject=inject, batch=2)
+    assert calls, "the search never asked for designs"
+    assert res.certified and res.objective < 1e-9
+    sources = [p.source for p in res.trace]
+    assert "adjoint" in sources
+    first = next(p for p in res.trace if p.source == "adjoint")
+    assert first.incumbent < 1e-9
