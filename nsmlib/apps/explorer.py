@@ -42,6 +42,9 @@ import traitlets
 
 from nsmlib import surrogates
 from nsmlib.apps._figure import FigureMixin
+from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
+from nsmlib.apps._presets import NOISE as NOISE
+from nsmlib.apps._presets import PresetMixin
 from nsmlib.apps._runner import REDRAW_S as REDRAW_S  # public here too
 from nsmlib.apps._runner import BackgroundRunMixin, _done_numbers
 from nsmlib.apps._settings import (
@@ -59,10 +62,6 @@ from nsmlib.solvers.highs import TracePoint, relative_gap
 
 __all__ = ["GRAY_LEVELS", "MAX_TREE_NODES", "BranchingExplorerApp", "explorable"]
 
-#: flat gray targets offered for reflectance surrogates
-GRAY_LEVELS = (0.2, 0.45, 0.7)
-#: std of the perturbation of the "unreachable" preset, relative to the output range
-NOISE = 0.15
 #: nodes drawn and stepped through at most (the first ones: a connected top of the tree)
 MAX_TREE_NODES = 3000
 #: cells per side of the objective drawn under a two-input search
@@ -90,7 +89,9 @@ def explorable() -> list[str]:
     return list(_EXPLORABLE)
 
 
-class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTraits):
+class BranchingExplorerApp(
+    BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, traitlets.HasTraits
+):
     """Run the branch-and-bound and step through its tree; the widget is :attr:`widget`.
 
     Parameters
@@ -129,6 +130,7 @@ class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitle
     _run_noun = "search"
     _ticker_name = "nsm-explorer"
     _drain_when_done = False
+    _fallback_preset = "unreachable"
 
     running = traitlets.Bool(False)
     state = traitlets.Unicode("idle")
@@ -176,37 +178,7 @@ class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitle
     # widgets
     # ------------------------------------------------------------------------------------------
     def _build_widgets(self, names: list[str]) -> None:
-        d = self._defaults
-        self.surrogate_picker = w.Dropdown(
-            options=names, value=d["surrogate"], description="Surrogate"
-        )
-        self.surrogate_picker.layout = w.Layout(width="260px")
-        self.surrogate_picker.add_class("nsm-surrogate")
-        self.description = w.HTML(layout=w.Layout(margin="0 0 0 12px", flex="1 1 0%"))
-        self.description.add_class("nsm-description")
-        self.preset_picker = w.Dropdown(description="Target", layout=w.Layout(width="420px"))
-        self.preset_picker.add_class("nsm-preset")
-        self.seed_box = w.BoundedIntText(
-            value=d["seed"],
-            min=0,
-            max=2**31 - 1,
-            description="seed",
-            layout=w.Layout(width="150px"),
-            style={"description_width": "40px"},
-        )
-        self.seed_box.add_class("nsm-seed")
-        self.time_limit_slider = w.FloatSlider(
-            value=d["time_limit"],
-            min=1.0,
-            max=max(120.0, d["time_limit"]),
-            step=1.0,
-            description="time limit (s)",
-            readout_format=".0f",
-            continuous_update=False,
-            style={"description_width": "90px"},
-            layout=w.Layout(width="360px"),
-        )
-        self.time_limit_slider.add_class("nsm-time-limit")
+        self._build_preset_widgets(names)
         self.run_button = w.Button(description="Run", button_style="primary", icon="play")
         self.run_button.add_class("nsm-run")
         self.stop_button = w.Button(
@@ -259,9 +231,6 @@ class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitle
         self.info = w.HTML(layout=w.Layout(margin="0 0 0 8px", min_height="60px"))
         self.info.add_class("nsm-info")
 
-        self.surrogate_picker.observe(self._on_surrogate_change, names="value")
-        self.preset_picker.observe(self._on_preset_change, names="value")
-        self.seed_box.observe(self._on_seed_change, names="value")
         self.step_slider.observe(self._on_step_slider, names="value")
         self.node_box.observe(self._on_node_box, names="value")
         self.run_button.on_click(lambda _b: self.run(blocking=False))
@@ -325,113 +294,27 @@ class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitle
     # ------------------------------------------------------------------------------------------
     # surrogate and target
     # ------------------------------------------------------------------------------------------
-    @property
-    def target(self) -> np.ndarray:
-        """The current target (a copy)."""
-        return self._target.copy()
-
-    @property
-    def time_limit(self) -> float:
-        return float(self.time_limit_slider.value)
-
-    @time_limit.setter
-    def time_limit(self, value: float) -> None:
-        self.time_limit_slider.max = max(self.time_limit_slider.max, float(value))
-        self.time_limit_slider.value = float(value)
-
-    def presets(self) -> dict[str, str]:
-        """Target presets of the selected surrogate: key -> label."""
-        out = {}
-        if str(self.surrogate.metadata.get("output_name", "")) == "reflectance":
-            out.update({f"gray-{g:g}": f"flat gray {g:g}" for g in GRAY_LEVELS})
-        out["reachable"] = "surrogate prediction at a random design (reachable)"
-        out["unreachable"] = "that prediction, perturbed (not reachable)"
-        return out
-
-    def _default_preset(self) -> str:
-        gray = f"gray-{GRAY_LEVELS[1]:g}"
-        return gray if gray in self.presets() else "unreachable"
-
-    def preset_target(self, name: str, seed: int | None = None) -> np.ndarray:
-        """The target of a preset (does not apply it); sets :attr:`preset_design` for
-        ``reachable``."""
-        s = self.surrogate
-        seed = int(self.seed_box.value if seed is None else seed)
-        self.preset_design = None
-        if name.startswith("gray-") and name in self.presets():
-            return np.full(s.network.output_size, float(name[5:]))
-        if name in ("reachable", "unreachable"):
-            x = self.sample_designs(1, seed)[0]
-            y = s.network.forward(x)
-            if name == "reachable":
-                self.preset_design = x
-                return y
-            lo, hi = self.output_range
-            noise = np.random.default_rng(seed + 1).normal(size=y.size)
-            return y + NOISE * (hi - lo) * noise
-        raise ValueError(f"unknown preset {name!r}; choose one of {list(self.presets())}")
-
-    def set_target_preset(self, name: str, seed: int | None = None) -> np.ndarray:
-        """Apply a preset (``gray-0.45``, ``reachable``, ``unreachable``); returns the target."""
-        self._require_idle()
-        if seed is not None and int(seed) != self.seed_box.value:
-            self._syncing = True
-            try:
-                self.seed_box.value = int(seed)
-            finally:
-                self._syncing = False
-        target = self.preset_target(name)
-        self._syncing = True
-        try:
-            self.preset_picker.value = name
-        finally:
-            self._syncing = False
-        self.set_target(target, keep_design=True)
-        return self.target
-
     def set_target(self, values: Any, keep_design: bool = False) -> None:
         """Set a target by hand (one value per output); clears the shown search."""
-        self._require_idle()
-        v = np.asarray(values, dtype=np.float64).reshape(-1)
-        if v.size != self.surrogate.network.output_size or not np.all(np.isfinite(v)):
-            raise ValueError(f"need {self.surrogate.network.output_size} finite values")
+        v = self._checked_target(values)
         if not keep_design:
             self.preset_design = None
-        self._target = v
+        self._set_target(v)
+
+    def _set_target(self, values: np.ndarray) -> None:
+        self._target = values
         self._grid_objective()
         self._clear_search()
 
-    def select_surrogate(self, name: str, preset: str | None = None) -> None:
-        """Select an explorable surrogate and apply a preset (default: its default)."""
-        self._require_idle()
-        if self.surrogate_picker.value != name:
-            self._syncing = True
-            try:
-                self.surrogate_picker.value = name
-            finally:
-                self._syncing = False
-        self.surrogate = surrogates.load(name)
-        self.output_axis = self._output_axis()
-        self.output_range = self._output_range()
-        self.description.value = self._description_html()
+    def _surrogate_loaded(self) -> None:
+        """The objective grid of a two-input surrogate and the boxes panel's axes."""
         self._grid = None
         if self.surrogate.network.input_size == 2:
             from nsmlib.plots.regions import region_grid
 
             s = self.surrogate
             self._grid = region_grid(s.network, s.lower, s.upper, RESOLUTION)
-        options = self.presets()
-        preset = preset if preset in options else self._default_preset()
-        self._syncing = True
-        try:
-            self.preset_picker.options = [(label, key) for key, label in options.items()]
-            self.preset_picker.value = preset
-        finally:
-            self._syncing = False
-        self.error = None
-        self.state = "idle"
         self._draw_box_axes()
-        self.set_target_preset(preset)
 
     # ------------------------------------------------------------------------------------------
     # running
@@ -846,20 +729,3 @@ class BranchingExplorerApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitle
             self.select_node(int(change["new"]))
         except ValueError:
             pass
-
-    def _on_surrogate_change(self, change: dict) -> None:
-        if self._syncing:
-            return
-        try:
-            self.select_surrogate(change["new"])
-        except Exception as exc:
-            self.error, self.state = exc, "error"
-            self._render_status()
-
-    def _on_preset_change(self, change: dict) -> None:
-        if not self._syncing and change["new"] is not None:
-            self.set_target_preset(change["new"])
-
-    def _on_seed_change(self, change: dict) -> None:
-        if not self._syncing and self.preset_picker.value is not None:
-            self.set_target_preset(self.preset_picker.value)

@@ -37,6 +37,9 @@ import traitlets
 from nsmlib import problem as problem_module
 from nsmlib import surrogates
 from nsmlib.apps._figure import FigureMixin
+from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
+from nsmlib.apps._presets import NOISE as NOISE
+from nsmlib.apps._presets import PresetMixin
 from nsmlib.apps._runner import REDRAW_S, BackgroundRunMixin, _done_numbers
 from nsmlib.apps._settings import (
     FIG_HEIGHT,
@@ -60,10 +63,6 @@ MODES: dict[str, tuple[str, dict[str, Any]]] = {
     "hybrid": ("hybrid (MILP + neural adjoint)", {"method": "milp", "hybrid": True}),
     "bab": ("branch-and-bound", {"method": "bab", "hybrid": False}),
 }
-#: flat gray targets offered for reflectance surrogates
-GRAY_LEVELS = (0.2, 0.45, 0.7)
-#: std of the perturbation of the "unreachable" preset, relative to the output range
-NOISE = 0.15
 #: incumbent sources with a marker trace in the gap panel
 SOURCES = ("milp", "adjoint", "bab", "gradient", "polish")
 
@@ -73,7 +72,7 @@ def available_modes() -> list[str]:
     return [m for m, (_, opts) in MODES.items() if opts["method"] in problem_module.METHODS]
 
 
-class GapWatchApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTraits):
+class GapWatchApp(BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, traitlets.HasTraits):
     """Start a solve and watch its incumbent and bound; the widget is :attr:`widget`.
 
     Parameters
@@ -164,24 +163,7 @@ class GapWatchApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTra
     # ------------------------------------------------------------------------------------------
     def _build_widgets(self, names: list[str], modes: list[str]) -> None:
         d = self._defaults
-        self.surrogate_picker = w.Dropdown(
-            options=names, value=d["surrogate"], description="Surrogate"
-        )
-        self.surrogate_picker.layout = w.Layout(width="260px")
-        self.surrogate_picker.add_class("nsm-surrogate")
-        self.description = w.HTML(layout=w.Layout(margin="0 0 0 12px", flex="1 1 0%"))
-        self.description.add_class("nsm-description")
-        self.preset_picker = w.Dropdown(description="Target", layout=w.Layout(width="420px"))
-        self.preset_picker.add_class("nsm-preset")
-        self.seed_box = w.BoundedIntText(
-            value=d["seed"],
-            min=0,
-            max=2**31 - 1,
-            description="seed",
-            layout=w.Layout(width="150px"),
-            style={"description_width": "40px"},
-        )
-        self.seed_box.add_class("nsm-seed")
+        self._build_preset_widgets(names)
         self.mode_toggle = w.ToggleButtons(
             options=[(MODES[m][0], m) for m in modes],
             value=d["mode"],
@@ -193,18 +175,6 @@ class GapWatchApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTra
             value=d["gradient_start"], description="gradient start", indent=False
         )
         self.gradient_box.add_class("nsm-gradient-start")
-        self.time_limit_slider = w.FloatSlider(
-            value=d["time_limit"],
-            min=1.0,
-            max=max(120.0, d["time_limit"]),
-            step=1.0,
-            description="time limit (s)",
-            readout_format=".0f",
-            continuous_update=False,
-            style={"description_width": "90px"},
-            layout=w.Layout(width="360px"),
-        )
-        self.time_limit_slider.add_class("nsm-time-limit")
         self.start_button = w.Button(description="Start", button_style="primary", icon="play")
         self.start_button.add_class("nsm-start")
         self.stop_button = w.Button(
@@ -225,9 +195,6 @@ class GapWatchApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTra
         self.details = w.HTML(layout=w.Layout(margin="0 0 0 8px"))
         self.details.add_class("nsm-details")
 
-        self.surrogate_picker.observe(self._on_surrogate_change, names="value")
-        self.preset_picker.observe(self._on_preset_change, names="value")
-        self.seed_box.observe(self._on_seed_change, names="value")
         self.mode_toggle.observe(self._on_toggle, names="value")
         self.start_button.on_click(lambda _b: self.run(blocking=False))
         self.stop_button.on_click(lambda _b: self.stop())
@@ -284,20 +251,6 @@ class GapWatchApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTra
     # surrogate, target, mode
     # ------------------------------------------------------------------------------------------
     @property
-    def target(self) -> np.ndarray:
-        """The current target (a copy)."""
-        return self._target.copy()
-
-    @property
-    def time_limit(self) -> float:
-        return float(self.time_limit_slider.value)
-
-    @time_limit.setter
-    def time_limit(self, value: float) -> None:
-        self.time_limit_slider.max = max(self.time_limit_slider.max, float(value))
-        self.time_limit_slider.value = float(value)
-
-    @property
     def gradient_start(self) -> bool:
         return bool(self.gradient_box.value)
 
@@ -305,62 +258,9 @@ class GapWatchApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTra
     def gradient_start(self, value: bool) -> None:
         self.gradient_box.value = bool(value)
 
-    def presets(self) -> dict[str, str]:
-        """Target presets of the selected surrogate: key -> label."""
-        out = {}
-        if str(self.surrogate.metadata.get("output_name", "")) == "reflectance":
-            out.update({f"gray-{g:g}": f"flat gray {g:g}" for g in GRAY_LEVELS})
-        out["reachable"] = "surrogate prediction at a random design (reachable)"
-        out["unreachable"] = "that prediction, perturbed (not reachable)"
-        return out
-
-    def _default_preset(self) -> str:
-        keys = list(self.presets())
-        return f"gray-{GRAY_LEVELS[1]:g}" if f"gray-{GRAY_LEVELS[1]:g}" in keys else "reachable"
-
-    def preset_target(self, name: str, seed: int | None = None) -> np.ndarray:
-        """The target of a preset (does not apply it); sets :attr:`preset_design` for the
-        random presets."""
-        s = self.surrogate
-        seed = int(self.seed_box.value if seed is None else seed)
-        self.preset_design = None
-        if name.startswith("gray-") and name in self.presets():
-            return np.full(s.network.output_size, float(name[5:]))
-        if name in ("reachable", "unreachable"):
-            x = self.sample_designs(1, seed)[0]
-            y = s.network.forward(x)
-            if name == "reachable":
-                self.preset_design = x
-                return y
-            lo, hi = self.output_range
-            noise = np.random.default_rng(seed + 1).normal(size=y.size)
-            return y + NOISE * (hi - lo) * noise
-        raise ValueError(f"unknown preset {name!r}; choose one of {list(self.presets())}")
-
-    def set_target_preset(self, name: str, seed: int | None = None) -> np.ndarray:
-        """Apply a preset (``gray-0.45``, ``reachable``, ``unreachable``, ...); returns it."""
-        self._require_idle()
-        if seed is not None and int(seed) != self.seed_box.value:
-            self._syncing = True
-            try:
-                self.seed_box.value = int(seed)
-            finally:
-                self._syncing = False
-        target = self.preset_target(name)
-        self._syncing = True
-        try:
-            self.preset_picker.value = name
-        finally:
-            self._syncing = False
-        self._set_target(target)
-        return self.target
-
     def set_target(self, values: Any) -> None:
         """Set a target by hand (one value per output)."""
-        self._require_idle()
-        v = np.asarray(values, dtype=np.float64).reshape(-1)
-        if v.size != self.surrogate.network.output_size or not np.all(np.isfinite(v)):
-            raise ValueError(f"need {self.surrogate.network.output_size} finite values")
+        v = self._checked_target(values)
         self.preset_design = None
         self._set_target(v)
 
@@ -368,31 +268,6 @@ class GapWatchApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTra
         self._target = np.array(values, dtype=np.float64)
         self.result = None
         self._reset_result_figures()
-
-    def select_surrogate(self, name: str, preset: str | None = None) -> None:
-        """Select a shipped surrogate and apply a preset (default: its default preset)."""
-        self._require_idle()
-        if self.surrogate_picker.value != name:
-            self._syncing = True
-            try:
-                self.surrogate_picker.value = name
-            finally:
-                self._syncing = False
-        self.surrogate = surrogates.load(name)
-        self.output_axis = self._output_axis()
-        self.output_range = self._output_range()
-        self.description.value = self._description_html()
-        options = self.presets()
-        preset = preset if preset in options else self._default_preset()
-        self._syncing = True
-        try:
-            self.preset_picker.options = [(label, key) for key, label in options.items()]
-            self.preset_picker.value = preset
-        finally:
-            self._syncing = False
-        self.error = None
-        self.state = "idle"
-        self.set_target_preset(preset)
 
     @traitlets.validate("mode")
     def _check_mode(self, proposal: dict) -> str:
@@ -561,20 +436,3 @@ class GapWatchApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTra
             self.time_limit_slider,
         ):
             c.disabled = busy
-
-    def _on_surrogate_change(self, change: dict) -> None:
-        if self._syncing:
-            return
-        try:
-            self.select_surrogate(change["new"])
-        except Exception as exc:
-            self.error, self.state = exc, "error"
-            self._render_status()
-
-    def _on_preset_change(self, change: dict) -> None:
-        if not self._syncing and change["new"] is not None:
-            self.set_target_preset(change["new"])
-
-    def _on_seed_change(self, change: dict) -> None:
-        if not self._syncing and self.preset_picker.value is not None:
-            self.set_target_preset(self.preset_picker.value)
