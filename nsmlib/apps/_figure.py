@@ -11,6 +11,7 @@ from nsmlib.apps._settings import (
     FIGURE_ACK_TIMEOUT_S,
     MARKERS_UP_TO,
     MAX_FIGURE_REBUILDS,
+    _sync_figure_state,
 )
 from nsmlib.plots import results as rp
 from nsmlib.result import InversionResult
@@ -19,6 +20,15 @@ from nsmlib.solvers.highs import TracePoint
 
 class FigureMixin:
     """Drawing and browser-sync of the app's figure."""
+
+    @property
+    def widget(self) -> Any:
+        """The whole app, ready to display (its figure's current state synced first)."""
+        _sync_figure_state(self.figure)
+        return self._root
+
+    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
+        return self.widget._repr_mimebundle_(**kwargs)
 
     def _trace(self, name: str) -> Any:
         return self.figure.data[self._trace_index[name]]

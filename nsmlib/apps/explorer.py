@@ -51,7 +51,6 @@ from nsmlib.apps._settings import (
     _fmt,
     _fmt_gap,
     _row,
-    _sync_figure_state,
 )
 from nsmlib.apps._targets import TargetMixin
 from nsmlib.plots import bab as bp
@@ -264,15 +263,6 @@ class BranchingExplorerApp(
             layout=w.Layout(width="100%"),
         )
         self._root.add_class("nsm-explorer-app")
-
-    @property
-    def widget(self) -> w.VBox:
-        """The whole app, ready to display."""
-        _sync_figure_state(self.figure)
-        return self._root
-
-    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
-        return self.widget._repr_mimebundle_(**kwargs)
 
     def _new_figure(self, source: Any = None) -> Any:
         """The one FigureWidget (:func:`nsmlib.plots.bab.explorer_dashboard`), its node

@@ -47,7 +47,6 @@ from nsmlib.apps._settings import (
     _fmt,
     _fmt_gap,
     _row,
-    _sync_figure_state,
 )
 from nsmlib.apps._targets import TargetMixin
 from nsmlib.plots import hybrid as hp
@@ -220,15 +219,6 @@ class GapWatchApp(BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, tra
             layout=w.Layout(width="100%"),
         )
         self._root.add_class("nsm-gapwatch-app")
-
-    @property
-    def widget(self) -> w.VBox:
-        """The whole app, ready to display."""
-        _sync_figure_state(self.figure)
-        return self._root
-
-    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
-        return self.widget._repr_mimebundle_(**kwargs)
 
     def _new_figure(self, source: Any = None) -> Any:
         """The one FigureWidget: the inversion dashboard plus one marker trace per source."""

@@ -43,7 +43,6 @@ from nsmlib.apps._settings import (
     _fmt,
     _fmt_gap,
     _row,
-    _sync_figure_state,
 )
 from nsmlib.apps._targets import TargetMixin
 
@@ -238,20 +237,11 @@ class InversionApp(BackgroundRunMixin, TargetMixin, FigureMixin, traitlets.HasTr
         )
         self._root.add_class("nsm-inversion-app")
 
-    @property
-    def widget(self) -> w.VBox:
-        """The whole app, ready to display (its figure's current state synced first)."""
-        _sync_figure_state(self.figure)
-        return self._root
-
     def display(self) -> None:
         """Display the app in the current notebook output."""
         from IPython.display import display
 
         display(self.widget)
-
-    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
-        return self.widget._repr_mimebundle_(**kwargs)
 
     # ------------------------------------------------------------------------------------------
     # surrogate and target
