@@ -37,7 +37,7 @@ from collections.abc import Callable
 import numpy as np
 
 from nsmlib import InverseProblem
-from nsmlib.solvers.highs import relative_gap
+from nsmlib.result import relative_gap
 
 MIP_GAP = 1e-4
 GAP1 = 0.01

@@ -1,6 +1,6 @@
 """nsmlib: mixed-integer neural inverse design of piecewise-linear (ReLU) surrogates.
 
-The flow: a reader (:mod:`nsmlib.readers`) makes a :class:`NetworkDefinition`; bounds
+The flow: a reader (:mod:`nsmlib.io`) makes a :class:`NetworkDefinition`; bounds
 (:mod:`nsmlib.bounds`) mark stable and unstable ReLUs; the formulation
 (:mod:`nsmlib.formulation`) writes the exact big-M MILP; HiGHS (:mod:`nsmlib.solvers`) solves
 it from a gradient start; the answer comes back as an :class:`InversionResult`, re-simulated.
@@ -8,9 +8,9 @@ it from a gradient start; the answer comes back as an :class:`InversionResult`, 
 
 from nsmlib.bounds import BOUND_METHODS, NetworkBounds, compute_bounds
 from nsmlib.errors import DimensionError, InputError, NsmlibError, UnsupportedLayerError
+from nsmlib.io import read_network
 from nsmlib.network import AffineLayer, NetworkDefinition, mlp, random_mlp
 from nsmlib.problem import InverseProblem, invert
-from nsmlib.readers import read_network
 from nsmlib.result import InversionResult, TracePoint
 
 __version__ = "0.1.0"

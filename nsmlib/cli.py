@@ -34,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _box(spec: str, what: str) -> np.ndarray:
-    from nsmlib.io_vectors import read_vector
+    from nsmlib.io.vectors import read_vector
 
     return read_vector(spec, what)
 
@@ -43,7 +43,7 @@ def _resolve_model(spec: str):
     from pathlib import Path
 
     from nsmlib.errors import InputError
-    from nsmlib.readers import read_network
+    from nsmlib.io import read_network
 
     if Path(spec).suffix:
         return read_network(spec)
@@ -55,7 +55,7 @@ def _resolve_model(spec: str):
 
 
 def _cmd_invert(args) -> int:
-    from nsmlib.io_vectors import read_vector
+    from nsmlib.io.vectors import read_vector
     from nsmlib.problem import InverseProblem
 
     net = _resolve_model(args.model)
@@ -154,7 +154,7 @@ def _cmd_bounds(args) -> int:
 
 
 def _cmd_robustness(args) -> int:
-    from nsmlib.io_vectors import read_vector
+    from nsmlib.io.vectors import read_vector
     from nsmlib.robustness import worst_case
 
     net = _resolve_model(args.model)

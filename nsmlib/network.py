@@ -10,7 +10,7 @@ A piecewise-linear neural surrogate model (PL-NSM) is
 an alternation of affine maps :math:`f^l` and element-wise ReLUs :math:`g^l`; the last affine map
 has no activation.  :class:`NetworkDefinition` holds exactly the weights :math:`W^l`, biases
 :math:`b^l` and the activation after each affine map, as ``float64`` numpy arrays.  Readers
-(:mod:`nsmlib.readers`) make one from torch or ONNX; formulations (:mod:`nsmlib.formulation`)
+(:mod:`nsmlib.io`) make one from torch or ONNX; formulations (:mod:`nsmlib.formulation`)
 turn one into a mixed-integer program and never import torch.
 """
 

@@ -1,4 +1,8 @@
-"""The result of an inversion: the design, its re-simulated prediction, the certificate."""
+"""The result of a solve: the design, its re-simulated prediction, the certificate, the trace.
+
+:class:`TracePoint` is one progress event and :func:`relative_gap` the gap every method reports;
+both live here because every method, the plots and the apps read them.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,68 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nsmlib.solvers.highs import TracePoint, relative_gap
+ABS_GAP = 1e-6
+
+
+@dataclass
+class TracePoint:
+    """One progress event of a solve.
+
+    Attributes
+    ----------
+    seconds
+        Wall seconds since the start of the pipeline.
+    incumbent
+        Objective of the best design known at that moment (``inf`` before the first).
+    bound
+        Dual bound at that moment (``-inf`` before the first).
+    source
+        Where the incumbent came from: ``milp`` (HiGHS's own search), ``adjoint`` (a neural
+        adjoint design handed to HiGHS), ``gradient``/``start`` (the starting design),
+        ``polish``, ``enumeration`` or ``bab`` (:mod:`nsmlib.bab`).
+    nodes
+        Branch-and-bound nodes explored so far (0 where unknown).
+    """
+
+    seconds: float
+    incumbent: float
+    bound: float
+    source: str = "milp"
+    nodes: int = 0
+
+    @property
+    def gap(self) -> float:
+        """Relative gap of this moment (:func:`relative_gap`)."""
+        return relative_gap(self.incumbent, self.bound)
+
+    def as_dict(self) -> dict:
+        return {
+            "seconds": float(self.seconds),
+            "incumbent": _finite_or_none(self.incumbent),
+            "bound": _finite_or_none(self.bound),
+            "gap": _finite_or_none(self.gap),
+            "nodes": int(self.nodes),
+            "source": self.source,
+        }
+
+
+def _finite_or_none(v: float) -> float | None:
+    return float(v) if v is not None and np.isfinite(v) else None
+
+
+def relative_gap(incumbent: float, bound: float, abs_gap: float = ABS_GAP) -> float:
+    r"""Relative gap :math:`(f - \underline f) / \max(|f|, 10^{-9})`, zero when within ``abs_gap``.
+
+    Infinite when there is no incumbent.
+    """
+    if incumbent is None or not np.isfinite(incumbent):
+        return float("inf")
+    if bound is None or not np.isfinite(bound):
+        return float("inf")
+    diff = max(incumbent - bound, 0.0)
+    if diff <= abs_gap:
+        return 0.0
+    return diff / max(abs(incumbent), 1e-9)
 
 
 @dataclass(eq=False)
@@ -37,13 +102,18 @@ class InversionResult:
     trace
         ``(seconds, incumbent, bound, source)`` during the solve, seconds from the pipeline start.
     method
-        The exact method that answered: ``milp`` or ``enumeration``.
+        The method that answered: ``milp``, ``bab``, ``bab+milp`` or ``enumeration`` (the
+        exact ones), ``adjoint`` or ``tandem`` (heuristics).
     selected
         With a selection constraint: the inputs that are non-zero in the answer.
     nodes
         Branch-and-bound nodes explored (HiGHS's or :mod:`nsmlib.bab`'s).
     tree
         The recorded search tree of :mod:`nsmlib.bab` (``method="bab"`` only).
+    forward_error
+        How far the method's own output values at the returned design (the MILP's :math:`y`,
+        the search's forward pass) are from :math:`F(x)` re-simulated: the largest absolute
+        difference over all outputs (``None`` without a design); round-off on exact solves.
     """
 
     status: str
@@ -65,6 +135,7 @@ class InversionResult:
     selected: list[int] | None = None
     nodes: int = 0
     tree: object | None = None
+    forward_error: float | None = None
 
     @property
     def certified(self) -> bool:
@@ -99,6 +170,7 @@ class InversionResult:
             "bounds_method": self.bounds_method,
             "timings": {k: float(v) for k, v in self.timings.items()},
             "message": self.message,
+            "forward_error": num(self.forward_error),
             "trace": [p.as_dict() for p in self.trace],
         }
         if self.selected is not None:
@@ -113,4 +185,4 @@ class InversionResult:
         )
 
 
-__all__ = ["InversionResult", "TracePoint", "relative_gap"]
+__all__ = ["ABS_GAP", "InversionResult", "TracePoint", "relative_gap"]

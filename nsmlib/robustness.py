@@ -31,11 +31,12 @@ import scipy.sparse as sp
 
 from nsmlib.bounds import compute_bounds
 from nsmlib.bounds.base import check_box
+from nsmlib.design import check_targets
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.formulation.matrix import build_milp
-from nsmlib.problem import check_targets
-from nsmlib.readers import read_network
-from nsmlib.solvers.highs import TracePoint, relative_gap, solve_highs
+from nsmlib.io import read_network
+from nsmlib.result import TracePoint, relative_gap
+from nsmlib.solvers.highs import solve_highs
 
 
 @dataclass

@@ -16,6 +16,20 @@ SOLVE = {"time_limit": 30.0, "threads": 1}
 """The one place tests pick solver options: HiGHS, one thread, a 30 s limit."""
 
 
+def pytest_addoption(parser):
+    parser.addoption(
+        "--regen-golden",
+        action="store_true",
+        help="rewrite the golden files (tests/bounds/golden/) from the current code",
+    )
+
+
+@pytest.fixture
+def regen_golden(request) -> bool:
+    """Whether ``--regen-golden`` asks the golden-file tests to rewrite their files."""
+    return bool(request.config.getoption("--regen-golden"))
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _bounds_cache(tmp_path_factory):
     """Tests cache bounds in a folder of their own, never in the user's cache."""

@@ -9,7 +9,7 @@ import pytest
 import torch
 from onnx import TensorProto, helper, numpy_helper, save
 
-from nsmlib.export import to_onnx, to_state_dict
+from nsmlib.io.export import to_onnx, to_state_dict
 from nsmlib.network import random_mlp
 
 KEYS = {
@@ -23,6 +23,7 @@ KEYS = {
     "binaries",
     "unstable",
     "trace",
+    "forward_error",
 }
 
 
@@ -63,6 +64,7 @@ def test_invert_json(model_files, model, target):
     x = np.array(out["x"])
     np.testing.assert_allclose(out["prediction"], net.forward(x), atol=1e-6)
     assert abs(out["objective"] - np.abs(net.forward(x) - t).sum()) < 1e-6
+    assert 0.0 <= out["forward_error"] < 1e-6  # the method's own outputs match F(x)
     assert all({"seconds", "incumbent", "bound"} <= set(e) for e in out["trace"])
     assert len(out["unstable"]) == 2
 

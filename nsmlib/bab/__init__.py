@@ -7,7 +7,7 @@ A *node* is a sub-box :math:`[l, u] \subseteq \mathcal X`.
 **Lower bound of a node.**
 
 1. Pre-activation bounds :math:`\underline z^k \le z^k(x) \le \overline z^k` of every layer, by
-   backward linear relaxation (CROWN, :mod:`nsmlib.bab.crown`): each unstable ReLU
+   backward linear relaxation (CROWN, :mod:`nsmlib.bounds.crown`, :mod:`nsmlib.bab.objective`): each unstable ReLU
    (:math:`\underline z < 0 < \overline z`) is replaced by
    :math:`\alpha z \le \max(z, 0) \le \tfrac{\overline z}{\overline z - \underline z}
    (z - \underline z)`, :math:`\alpha = [\overline z > -\underline z]`, back-substituted to the
@@ -26,11 +26,11 @@ A *node* is a sub-box :math:`[l, u] \subseteq \mathcal X`.
    lower slopes :math:`\alpha`); the node's bound is the best iterate, at least 0 and at
    least its parent's bound.
 3. A node on which every ReLU is stable is one linear piece, :math:`F(x) = A x + c`: its
-   exact minimum is one LP (:func:`nsmlib.polish.solve_piece`), status ``piece``.
+   exact minimum is one LP (:func:`nsmlib.heuristics.polish.solve_piece`), status ``piece``.
 
 **Upper bounds.** :math:`F` is evaluated at every node's centre and at the corner minimising
 its linear bound; whenever the incumbent improves it is polished
-(:func:`nsmlib.polish.polish`: exact LPs on its linear piece and the neighbours).
+(:func:`nsmlib.heuristics.polish.polish`: exact LPs on its linear piece and the neighbours).
 
 **Branching.** The open node of least bound is split (best first, ``batch`` at a time) along
 the input maximising :math:`|\lambda_i| (u_i - l_i)` (the widest relative width if all vanish),

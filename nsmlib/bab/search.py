@@ -2,7 +2,7 @@ r"""One best-first branch-and-bound search over input boxes, for one target.
 
 :class:`Search` keeps a heap of open boxes keyed by their lower bound, takes up to ``batch`` of
 the lowest, splits each in two along one input and bounds all children in one batched pass of
-:mod:`nsmlib.bab.crown`; it stops when the incumbent :math:`f^*` and the least open bound
+:mod:`nsmlib.bounds.crown`; it stops when the incumbent :math:`f^*` and the least open bound
 :math:`\beta` satisfy :math:`f^* - \beta \le \max(\epsilon_{abs}, \epsilon_{rel} |f^*|)`.
 """
 
@@ -15,9 +15,10 @@ import time
 import numpy as np
 import torch
 
-from nsmlib.bab.crown import DTYPE, TorchNet, layer_bounds, objective_bound
+from nsmlib.bab.objective import objective_bound
 from nsmlib.bab.tree import Node, Tree
-from nsmlib.polish import polish, solve_piece
+from nsmlib.bounds.crown import DTYPE, TorchNet, layer_bounds
+from nsmlib.heuristics.polish import polish, solve_piece
 
 ENUMERATE_POINTS = 64
 """A node with no free continuous input and at most this many grid points is evaluated at all
@@ -33,7 +34,7 @@ class Search:
     Parameters
     ----------
     net
-        The network's tensors (:class:`~nsmlib.bab.crown.TorchNet`).
+        The network's tensors (:class:`~nsmlib.bounds.crown.TorchNet`).
     target
         ``(K,)``.
     lower, upper

@@ -16,12 +16,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from nsmlib.bab.crown import TorchNet
 from nsmlib.bab.search import Search
 from nsmlib.bab.tree import Tree
-from nsmlib.design import DesignSpace, InfeasibleDesignError
+from nsmlib.bounds.crown import TorchNet
+from nsmlib.design import DesignSpace, InfeasibleDesignError, check_targets
 from nsmlib.errors import DimensionError, InputError
-from nsmlib.solvers.highs import ABS_GAP, TracePoint, relative_gap
+from nsmlib.result import ABS_GAP, TracePoint, relative_gap
 
 
 class UnsupportedByBab(InputError):
@@ -45,7 +45,7 @@ class BabResult:
     bound
         Certified lower bound (:math:`\ge 0`) of the optimum.
     gap
-        :func:`nsmlib.solvers.highs.relative_gap` of ``objective`` and ``bound``.
+        :func:`nsmlib.result.relative_gap` of ``objective`` and ``bound``.
     nodes
         Boxes bounded.
     seconds
@@ -56,6 +56,9 @@ class BabResult:
         The :class:`~nsmlib.bab.tree.Tree` (``None`` with ``record_tree=False``).
     message
         What stopped the search.
+    outputs
+        ``(k, K)`` the search's own values of :math:`F` at ``x`` (its float64 torch forward
+        pass), for :attr:`nsmlib.InversionResult.forward_error`.
     """
 
     status: str
@@ -68,6 +71,7 @@ class BabResult:
     trace: list[TracePoint] = field(default_factory=list)
     tree: Tree | None = None
     message: str = ""
+    outputs: np.ndarray | None = None
 
     @property
     def certified(self) -> bool:
@@ -87,18 +91,6 @@ def check_supported(space: DesignSpace) -> None:
             raise UnsupportedByBab(
                 f"branch-and-bound handles boxes, fixed inputs and grids; {name!r} needs the MILP"
             )
-
-
-def _targets(network, targets) -> np.ndarray:
-    t = np.atleast_2d(np.asarray(targets, dtype=np.float64))
-    if t.ndim != 2 or t.shape[1] != network.output_size:
-        raise DimensionError(
-            f"targets have shape {np.shape(targets)} but the network has "
-            f"{network.output_size} outputs"
-        )
-    if not np.all(np.isfinite(t)):
-        raise InputError("the target holds NaN or infinite values")
-    return t
 
 
 def _starts(start, k: int, n: int) -> list[list[np.ndarray]]:
@@ -151,7 +143,7 @@ def branch_and_bound(
     start
         Optional designs ``(k, n)`` offered as first incumbents.
     on_progress
-        Called with a :class:`~nsmlib.solvers.highs.TracePoint` (``source="bab"``) whenever the
+        Called with a :class:`~nsmlib.result.TracePoint` (``source="bab"``) whenever the
         summed incumbent or bound improves.
     stop
         A ``threading.Event``; once set the search returns its best design and bound.
@@ -170,7 +162,7 @@ def branch_and_bound(
         torch threads during the search.
     inject
         Asked between batches for designs ``(k, n)`` found elsewhere (the neural adjoint of
-        :mod:`nsmlib.hybrid`), or ``None``; each that improves a target's incumbent is taken,
+        :mod:`nsmlib.methods.hybrid`), or ``None``; each that improves a target's incumbent is taken,
         and the trace records it with source ``adjoint``.
     """
     t0 = time.perf_counter()
@@ -182,7 +174,7 @@ def branch_and_bound(
         raise DimensionError(
             f"design space has {space.n} inputs but the network takes {network.input_size}"
         )
-    T = _targets(network, targets)
+    T = check_targets(network, targets)
     k, n = T.shape[0], space.n
     starts = _starts(start, k, n)
     if record_tree:
@@ -281,10 +273,10 @@ def branch_and_bound(
         report()
     finally:
         torch.set_num_threads(old_threads)
-    return _result(network, T, searches, tree, trace, reason, abs_gap, t0)
+    return _result(network, T, searches, tree, trace, reason, abs_gap, t0, net)
 
 
-def _result(network, T, searches, tree, trace, reason, abs_gap, t0) -> BabResult:
+def _result(network, T, searches, tree, trace, reason, abs_gap, t0, net) -> BabResult:
     for s in searches:  # whatever is left open stays open in the tree
         for node in s.open_nodes():
             node.status = "open"
@@ -295,6 +287,8 @@ def _result(network, T, searches, tree, trace, reason, abs_gap, t0) -> BabResult
         )  # fmt: skip
     X = np.stack([s.x for s in searches])
     objective = float(np.abs(network.forward(X) - T).sum())
+    with torch.no_grad():
+        outputs = net.forward(torch.as_tensor(X, dtype=torch.float64)).numpy().copy()
     bound = min(float(sum(s.bound() for s in searches)), objective)
     done = all(s.certified() for s in searches)
     if done:
@@ -315,6 +309,7 @@ def _result(network, T, searches, tree, trace, reason, abs_gap, t0) -> BabResult
         trace,
         tree,
         message,
+        outputs,
     )
 
 

@@ -22,10 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nsmlib.adam import Adam
-from nsmlib.baselines.adjoint import baseline_result, torch_device
+from nsmlib.baselines.adjoint import baseline_result
 from nsmlib.design import as_design_space
-from nsmlib.readers import read_network
+from nsmlib.heuristics.adam import Adam
+from nsmlib.heuristics.adjoint import torch_device
+from nsmlib.io import read_network
 
 
 @dataclass
@@ -52,7 +53,7 @@ class TandemModel:
     def invert(self, target):
         """One :class:`~nsmlib.result.InversionResult` per target (``method="tandem"``), the
         design repaired onto the constraints and re-simulated (a list for a matrix)."""
-        from nsmlib.problem import check_targets
+        from nsmlib.design import check_targets
 
         t0 = time.perf_counter()
         raw = np.asarray(target, dtype=np.float64)
@@ -61,7 +62,7 @@ class TandemModel:
         out = []
         for x, t in zip(xs, targets, strict=True):
             if not self.space.is_box:
-                from nsmlib.start import repair_designs
+                from nsmlib.heuristics.start import repair_designs
 
                 rx, _ = repair_designs(self.network, x[None, :], t[None, :], self.space, False)
                 x = None if rx is None else rx[0]

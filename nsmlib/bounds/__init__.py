@@ -24,13 +24,19 @@ cost per setup.
 from __future__ import annotations
 
 from nsmlib.bounds.base import NetworkBounds, check_box
-from nsmlib.bounds.crown import crown_bounds
 from nsmlib.bounds.interval import interval_bounds
 from nsmlib.bounds.lp import lp_bounds
 from nsmlib.bounds.milp import milp_bounds
 from nsmlib.errors import InputError
 
 AUTO_BUDGET = 5.0
+
+
+def crown_bounds(network, lower, upper, **kw) -> NetworkBounds:
+    """CROWN bounds (:func:`nsmlib.bounds.crown.crown_bounds`); torch is imported on first use."""
+    from nsmlib.bounds import crown
+
+    return crown.crown_bounds(network, lower, upper, **kw)
 
 
 def auto_bounds(network, lower, upper, time_budget: float | None = None, **kw) -> NetworkBounds:

@@ -1,33 +1,225 @@
-r"""CROWN: backward linear relaxation bounds, intersected with interval bounds.
+r"""Batched backward linear bounds (CROWN) of a ReLU network over boxes, in torch float64.
 
-Each layer's pre-activation :math:`z^k = W^k h^{k-1} + b^k` is bounded by back-substituting the
-linear relaxations :math:`\alpha z \le \max(z, 0) \le \tfrac{u}{u - l} (z - l)` of the earlier
-unstable ReLUs down to the input and minimising the resulting linear function over the box,
+Every ReLU :math:`h = \max(z, 0)` with pre-activation bounds :math:`l \le z \le u` lies between
+two lines,
 
 .. math::
 
-    l^k = \max\Big(l^k_{\mathrm{IBP}},\ \min_{x \in [\underline x, \overline x]}
-    \Lambda^k x + c^k\Big),
+    \alpha z \;\le\; h \;\le\; \frac{u}{u - l} (z - l) \quad (l < 0 < u), \qquad
+    h = z \ (l \ge 0), \qquad h = 0 \ (u \le 0),
 
-(and symmetrically for :math:`u^k`), computed in float64 by :mod:`nsmlib.bab.crown`; never
-looser than :func:`~nsmlib.bounds.interval.interval_bounds`, milliseconds on the shipped nets.
+with any :math:`\alpha \in [0, 1]` (by default the adaptive choice :math:`\alpha = [u > -l]`).
+A linear function :math:`\Lambda h^{j} + c` of a layer's output is bounded below by
+replacing :math:`h^j_i` by its lower line where :math:`\Lambda_{\cdot i} \ge 0` and by its upper
+line otherwise, which gives a linear function of :math:`z^j = W^j h^{j-1} + b^j`, hence of
+:math:`h^{j-1}`; repeating down to the input and minimising over the box,
+
+.. math::
+
+    \min_{x \in [\underline x, \overline x]} \lambda^\top x + c
+    = \lambda^{+\top} \underline x + \lambda^{-\top} \overline x + c ,
+
+bounds every pre-activation (rows :math:`W^k` and :math:`-W^k` together give lower and upper
+bounds).  Each layer's bounds are intersected with interval bounds (and with bounds known for an
+enclosing box) before the next layer uses them.
+
+All tensors carry a leading batch dimension ``B`` (one box per row).
+:func:`crown_bounds` is the bound method ``crown`` of :func:`nsmlib.bounds.compute_bounds` (one box);
+the branch-and-bound (:mod:`nsmlib.bab`) calls :func:`layer_bounds` on batches of boxes.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
+import torch
 
 from nsmlib.bounds.base import NetworkBounds, check_box
+
+DTYPE = torch.float64
+
+
+class TorchNet:
+    """The weights of a :class:`~nsmlib.network.NetworkDefinition` as float64 tensors."""
+
+    def __init__(self, network) -> None:
+        self.network = network
+        self.W = [torch.as_tensor(layer.weight, dtype=DTYPE) for layer in network.layers]
+        self.b = [torch.as_tensor(layer.bias, dtype=DTYPE) for layer in network.layers]
+        self.Wp = [w.clamp(min=0.0) for w in self.W]
+        self.Wn = [w.clamp(max=0.0) for w in self.W]
+        # rows W^k and -W^k stacked: one backward pass gives lower and upper bounds of z^k
+        self.W2 = [torch.cat([w, -w], 0) for w in self.W]
+        self.b2 = [torch.cat([b, -b], 0) for b in self.b]
+
+    @property
+    def num_layers(self) -> int:
+        return len(self.W)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """:math:`F(x)` for a batch ``(m, n)``."""
+        v = x
+        for i, (w, b) in enumerate(zip(self.W, self.b, strict=True)):
+            v = v @ w.T + b
+            if i < len(self.W) - 1:
+                v = v.clamp(min=0.0)
+        return v
+
+
+def relaxation(lo: torch.Tensor, up: torch.Tensor, alpha: torch.Tensor | None = None):
+    r"""Slopes and intercept of the ReLU's linear bounds :math:`a_l z \le h \le a_u z + c_u`.
+
+    Parameters
+    ----------
+    lo, up
+        Pre-activation bounds ``(B, m)``.
+    alpha
+        Lower slopes of the unstable neurons ``(B, m)`` in ``[0, 1]``; ``None`` takes
+        :math:`[u > -l]`.
+    """
+    active = lo >= 0.0
+    unstable = (lo < 0.0) & (up > 0.0)
+    denom = torch.where(unstable, up - lo, torch.ones_like(up))
+    slope = torch.where(unstable, up / denom, active.to(DTYPE))
+    c_u = torch.where(unstable, -slope * lo, torch.zeros_like(lo))
+    if alpha is None:
+        alpha = (up > -lo).to(DTYPE)
+    a_l = torch.where(unstable, alpha, active.to(DTYPE))
+    return a_l, slope, c_u
+
+
+def backward(net: TorchNet, lam, const, relax, top: int):
+    r"""Lower bound of :math:`\Lambda h^{top} + c` as a linear function of the input.
+
+    Parameters
+    ----------
+    lam
+        ``(B, R, m_top)``: coefficients on the output of ReLU layer ``top``.
+    const
+        ``(B, R)``.
+    relax
+        ``relax[j] = (a_l, a_u, c_u)`` of every ReLU layer ``j <= top``.
+    top
+        Index of the ReLU layer whose output ``lam`` multiplies.
+
+    Returns
+    -------
+    (lam_x, const)
+        ``lam_x`` ``(B, R, n)`` and ``const`` ``(B, R)``: the bound is ``lam_x x + const``.
+    """
+    for j in range(top, -1, -1):
+        a_l, a_u, c_u = relax[j]
+        neg = lam.clamp(max=0.0)
+        const = const + torch.bmm(neg, c_u.unsqueeze(-1)).squeeze(-1)
+        # lam+ a_l + lam- a_u = lam a_l + lam- (a_u - a_l)
+        lam = torch.addcmul(lam * a_l.unsqueeze(1), neg, (a_u - a_l).unsqueeze(1))
+        const = const + lam @ net.b[j]
+        lam = lam @ net.W[j]
+    return lam, const
+
+
+def concretise(lam_x, const, xl, xu):
+    r""":math:`\min_{x \in [x_l, x_u]} \lambda^\top x + c` per row: ``(B, R)``."""
+    return (
+        const
+        + (lam_x.clamp(min=0.0) * xl.unsqueeze(1)).sum(-1)
+        + (lam_x.clamp(max=0.0) * xu.unsqueeze(1)).sum(-1)
+    )
+
+
+@dataclass
+class LayerBounds:
+    """Pre-activation bounds of the ReLU layers (and optionally the output) for a batch.
+
+    Attributes
+    ----------
+    lower, upper
+        One ``(B, m_k)`` tensor per layer bounded.
+    n_relu
+        How many of them are ReLU layers (the first ``n_relu``).
+    """
+
+    lower: list[torch.Tensor]
+    upper: list[torch.Tensor]
+    n_relu: int
+
+    def unstable(self) -> torch.Tensor:
+        """Number of unstable ReLUs per box, ``(B,)``."""
+        count = torch.zeros(self.lower[0].shape[0], dtype=torch.long)
+        for lo, up in zip(self.lower[: self.n_relu], self.upper[: self.n_relu], strict=True):
+            count += ((lo < 0) & (up > 0)).sum(-1)
+        return count
+
+
+def layer_bounds(
+    net: TorchNet,
+    xl: torch.Tensor,
+    xu: torch.Tensor,
+    prior: tuple[list[torch.Tensor], list[torch.Tensor]] | None = None,
+    output: bool = False,
+    crown: bool = True,
+) -> LayerBounds:
+    """CROWN bounds of every ReLU layer's pre-activation on each box, intersected with interval
+    bounds (and with ``prior`` bounds, valid on enclosing boxes).
+
+    Parameters
+    ----------
+    xl, xu
+        Boxes ``(B, n)``.
+    prior
+        ``(lows, ups)`` lists of ``(B, m_k)`` known to hold (for instance the parent box's).
+    output
+        Also bound the output layer.
+    crown
+        ``False`` gives interval bounds only.
+    """
+    n_layers = net.num_layers
+    last = n_layers if output else n_layers - 1
+    lows: list[torch.Tensor] = []
+    ups: list[torch.Tensor] = []
+    relax = []
+    for k in range(last):
+        if k == 0:
+            lo = xl @ net.Wp[0].T + xu @ net.Wn[0].T + net.b[0]
+            up = xu @ net.Wp[0].T + xl @ net.Wn[0].T + net.b[0]
+        else:
+            hl, hu = lows[k - 1].clamp(min=0.0), ups[k - 1].clamp(min=0.0)
+            lo = hl @ net.Wp[k].T + hu @ net.Wn[k].T + net.b[k]
+            up = hu @ net.Wp[k].T + hl @ net.Wn[k].T + net.b[k]
+            if prior is not None and k < len(prior[0]):
+                lo = torch.maximum(lo, prior[0][k])
+                up = torch.minimum(up, prior[1][k])
+            # CROWN only where interval bounds leave the neuron unstable (the output: all rows),
+            # so that a box's bounds do not depend on the other boxes of its batch
+            need = (lo < 0) & (up > 0) if k < n_layers - 1 else torch.ones_like(lo, dtype=bool)
+            rows = torch.nonzero(need.any(0)).flatten()
+            if crown and rows.numel():
+                m = net.W[k].shape[0]
+                B = xl.shape[0]
+                r = rows.numel()
+                both = torch.cat([rows, rows + m])
+                lam = net.W2[k][both].expand(B, -1, -1)
+                const = net.b2[k][both].expand(B, -1)
+                lam_x, const = backward(net, lam, const, relax, k - 1)
+                val = concretise(lam_x, const, xl, xu)
+                sel = need[:, rows]
+                lo[:, rows] = torch.where(sel, torch.maximum(lo[:, rows], val[:, :r]), lo[:, rows])
+                up[:, rows] = torch.where(sel, torch.minimum(up[:, rows], -val[:, r:]), up[:, rows])
+        if k == 0 and prior is not None:
+            lo = torch.maximum(lo, prior[0][0])
+            up = torch.minimum(up, prior[1][0])
+        up = torch.maximum(up, lo)  # rounding can cross them on a point box
+        lows.append(lo)
+        ups.append(up)
+        if k < n_layers - 1:
+            relax.append(relaxation(lo, up))
+    return LayerBounds(lows, ups, n_layers - 1)
 
 
 def crown_bounds(network, lower, upper, **_) -> NetworkBounds:
     """Sound pre-activation bounds of every layer (the output included) by CROWN."""
-    import torch
-
-    from nsmlib.bab.crown import DTYPE, TorchNet, layer_bounds
-
     t0 = time.perf_counter()
     lo, up = check_box(network, lower, upper)
     with torch.no_grad():

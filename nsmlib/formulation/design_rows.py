@@ -65,6 +65,11 @@ class InverseMilp:
         """Design columns, ``(k, n)``."""
         return np.array([m.x_cols for m in self.copies])
 
+    @property
+    def y_cols(self) -> np.ndarray:
+        """Network output columns, ``(k, K)``."""
+        return np.array([m.y_cols for m in self.copies])
+
     def point(self, network, xs: np.ndarray, targets: np.ndarray, space) -> np.ndarray:
         """The full column vector for designs ``xs`` (one row per target)."""
         col = np.zeros(self.num_cols)

@@ -16,54 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nsmlib.errors import SolverError
-
-ABS_GAP = 1e-6
-
-
-@dataclass
-class TracePoint:
-    """One progress event of a solve.
-
-    Attributes
-    ----------
-    seconds
-        Wall seconds since the start of the pipeline.
-    incumbent
-        Objective of the best design known at that moment (``inf`` before the first).
-    bound
-        Dual bound at that moment (``-inf`` before the first).
-    source
-        Where the incumbent came from: ``milp`` (HiGHS's own search), ``adjoint`` (a neural
-        adjoint design handed to HiGHS), ``gradient``/``start`` (the starting design),
-        ``polish``, ``enumeration`` or ``bab`` (:mod:`nsmlib.bab`).
-    nodes
-        Branch-and-bound nodes explored so far (0 where unknown).
-    """
-
-    seconds: float
-    incumbent: float
-    bound: float
-    source: str = "milp"
-    nodes: int = 0
-
-    @property
-    def gap(self) -> float:
-        """Relative gap of this moment (:func:`relative_gap`)."""
-        return relative_gap(self.incumbent, self.bound)
-
-    def as_dict(self) -> dict:
-        return {
-            "seconds": float(self.seconds),
-            "incumbent": _finite_or_none(self.incumbent),
-            "bound": _finite_or_none(self.bound),
-            "gap": _finite_or_none(self.gap),
-            "nodes": int(self.nodes),
-            "source": self.source,
-        }
-
-
-def _finite_or_none(v: float) -> float | None:
-    return float(v) if v is not None and np.isfinite(v) else None
+from nsmlib.result import ABS_GAP, TracePoint
 
 
 @dataclass
@@ -123,21 +76,6 @@ def _set_threads(h, threads: int | None) -> None:
     if getattr(_THREADS, "current", None) != int(threads):
         h.resetThreadScheduler(True)
         _THREADS.current = int(threads)
-
-
-def relative_gap(incumbent: float, bound: float, abs_gap: float = ABS_GAP) -> float:
-    r"""Relative gap :math:`(f - \underline f) / \max(|f|, 10^{-9})`, zero when within ``abs_gap``.
-
-    Infinite when there is no incumbent.
-    """
-    if incumbent is None or not np.isfinite(incumbent):
-        return float("inf")
-    if bound is None or not np.isfinite(bound):
-        return float("inf")
-    diff = max(incumbent - bound, 0.0)
-    if diff <= abs_gap:
-        return 0.0
-    return diff / max(abs(incumbent), 1e-9)
 
 
 _STATUS = {

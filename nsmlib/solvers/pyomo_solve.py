@@ -12,7 +12,8 @@ import time
 import numpy as np
 
 from nsmlib.errors import SolverError
-from nsmlib.solvers.highs import SolveOutput, TracePoint, solve_highs
+from nsmlib.result import TracePoint
+from nsmlib.solvers.highs import SolveOutput, solve_highs
 
 
 def compile_model(model):

@@ -2,7 +2,7 @@
 
 For each recipe the script samples the recipe's simulator (:mod:`nsmlib.physics`), trains the
 architecture once per training variant (plain, L1 sparsity, ReLU stability, pruning; see
-:mod:`nsmlib.training`), and measures every variant: validation RMSE against the simulator,
+:mod:`nsmlib.surrogates.training`), and measures every variant: validation RMSE against the simulator,
 unstable ReLUs under interval and LP bounds, and how fast it inverts (seeded targets of its
 domain, a short time limit each).  It ships the variant that inverts fastest among those whose
 validation RMSE stays within ``1.25 x`` the plain fit's (most targets certified, then fewest
@@ -157,9 +157,9 @@ def build(
     """
     import torch
 
-    from nsmlib.export import to_onnx, to_state_dict
+    from nsmlib.io.export import to_onnx, to_state_dict
     from nsmlib.physics import get
-    from nsmlib.training import train_mlp
+    from nsmlib.surrogates.training import train_mlp
 
     torch.set_num_threads(1)
     r = recipe if recipe is not None else RECIPES[name]

@@ -1,4 +1,4 @@
-"""CROWN bounds (:mod:`nsmlib.bab.crown`, :mod:`nsmlib.bounds.crown`) are sound, never looser
+"""CROWN bounds (:mod:`nsmlib.bab.objective`, :mod:`nsmlib.bounds.crown`) are sound, never looser
 than interval bounds, and the same batched as box by box."""
 
 from __future__ import annotations
@@ -8,8 +8,9 @@ import pytest
 import torch
 from nets import small_nets
 
-from nsmlib.bab.crown import TorchNet, layer_bounds, objective_bound
+from nsmlib.bab.objective import objective_bound
 from nsmlib.bounds import BOUND_METHODS, compute_bounds
+from nsmlib.bounds.crown import TorchNet, layer_bounds
 from nsmlib.bounds.interval import interval_bounds
 from nsmlib.network import random_mlp
 

@@ -11,8 +11,8 @@ from nets import small_nets
 
 from nsmlib.bab import BabResult, UnsupportedByBab, branch_and_bound, solve_box
 from nsmlib.design import DesignSpace
-from nsmlib.enumeration import enumerate_grid
 from nsmlib.errors import InputError
+from nsmlib.methods.enumeration import enumerate_grid
 from nsmlib.network import random_mlp
 from nsmlib.problem import InverseProblem
 

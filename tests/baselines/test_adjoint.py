@@ -7,10 +7,11 @@ import pytest
 import torch
 from nets import small_nets
 
-from nsmlib.baselines.adjoint import diagonal_start, neural_adjoint
+from nsmlib.baselines.adjoint import neural_adjoint
 from nsmlib.baselines.tandem import train_tandem
 from nsmlib.design import DesignSpace
 from nsmlib.errors import DimensionError, InputError
+from nsmlib.heuristics.adjoint import diagonal_start
 from nsmlib.network import random_mlp
 
 

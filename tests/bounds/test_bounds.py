@@ -48,7 +48,7 @@ def test_lp_time_budget_keeps_interval_bounds():
 
 
 def test_paper_net_lp_stabilises_neurons(paper_nets_dir):
-    from nsmlib.readers import read_network
+    from nsmlib.io import read_network
 
     net = read_network(paper_nets_dir / "photonic_net_smallertst.ckpt")
     ibp = compute_bounds(net, 0, 1, "ibp")

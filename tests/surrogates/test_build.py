@@ -4,8 +4,8 @@ import json
 
 import numpy as np
 
+from nsmlib.io import read_network
 from nsmlib.network import random_mlp
-from nsmlib.readers import read_network
 from nsmlib.surrogates.build import build, fold_normalisation
 
 TINY = {

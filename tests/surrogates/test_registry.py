@@ -3,7 +3,7 @@ import pytest
 
 from nsmlib import surrogates
 from nsmlib.errors import InputError
-from nsmlib.readers import read_network
+from nsmlib.io import read_network
 
 NAMES = surrogates.names()
 

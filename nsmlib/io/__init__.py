@@ -1,0 +1,52 @@
+"""Readers: torch modules, state dicts and ONNX files -> :class:`~nsmlib.network.NetworkDefinition`.
+
+:func:`read_network` picks a reader from a registry keyed by file suffix or object kind.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from nsmlib.errors import InputError
+from nsmlib.io.onnx_graph import read_onnx
+from nsmlib.io.state_dict import read_state_dict
+from nsmlib.io.torch_module import read_torch_module
+from nsmlib.network import NetworkDefinition
+
+FILE_READERS = {
+    ".onnx": read_onnx,
+    ".pt": read_state_dict,
+    ".pth": read_state_dict,
+    ".ckpt": read_state_dict,
+}
+
+
+def read_network(source, name: str | None = None) -> NetworkDefinition:
+    """Read a network from a path (``.onnx``, ``.pt``, ``.pth``, ``.ckpt``), a torch module,
+    a state dict, an ``onnx.ModelProto`` or a :class:`NetworkDefinition` (returned as is)."""
+    if isinstance(source, NetworkDefinition):
+        return source
+    if isinstance(source, (str, Path)):
+        path = Path(source)
+        reader = FILE_READERS.get(path.suffix.lower())
+        if reader is None:
+            raise InputError(
+                f"cannot read {path.name}: expected one of {', '.join(sorted(FILE_READERS))}"
+            )
+        if not path.is_file():
+            raise InputError(f"model file not found: {path}")
+        return reader(path, name=name or path.stem)
+    if isinstance(source, dict):
+        return read_state_dict(source, name=name)
+    if type(source).__name__ == "ModelProto":
+        return read_onnx(source, name=name)
+    try:
+        from torch import nn
+    except ImportError:  # pragma: no cover
+        nn = None
+    if nn is not None and isinstance(source, nn.Module):
+        return read_torch_module(source, name=name or type(source).__name__)
+    raise InputError(f"cannot read a network from a {type(source).__name__}")
+
+
+__all__ = ["read_network", "read_onnx", "read_state_dict", "read_torch_module", "FILE_READERS"]

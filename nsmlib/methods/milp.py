@@ -1,0 +1,202 @@
+r"""The method ``milp``: the exact big-M MILP, solved by HiGHS from a polished start.
+
+1. bounds on every pre-activation over the design box (:mod:`nsmlib.bounds`; ``auto`` and
+   ``lp`` get at most a quarter of the time limit, 5 s at most);
+2. a starting design: a short batched gradient search, polished exactly on its linear piece and
+   repaired onto the constraints (:func:`nsmlib.heuristics.start.starting_designs`), or the
+   caller's design;
+3. the MILP (:func:`nsmlib.formulation.design_rows.build_inverse_milp`) solved by highspy from
+   the matrices, or the Pyomo model (:mod:`nsmlib.formulation.pyomo_model`) when the caller
+   touched it; with ``hybrid`` the neural adjoint runs beside it
+   (:mod:`nsmlib.methods.hybrid`) and its designs reach HiGHS during the solve;
+4. the answer: the MILP's design moved onto the grid (:func:`nsmlib.design.snap_designs`),
+   polished on its piece where the constraints allow; the best of it, the start and the
+   adjoint's designs is returned with the MILP's dual bound :math:`\beta \ge 0` and the gap
+   :math:`(f - \beta) / |f|` of the re-simulated objective :math:`f`.  HiGHS's word
+   ``optimal`` is not taken when that gap exceeds the requested one.
+"""
+
+from __future__ import annotations
+
+import time
+from contextlib import nullcontext
+
+import numpy as np
+
+from nsmlib.errors import InputError
+from nsmlib.methods.answer import answer
+from nsmlib.methods.options import SolveClock, SolveOptions
+from nsmlib.result import InversionResult, TracePoint, relative_gap
+
+START_SHARE, START_MAX = 0.1, 2.0
+"""The gradient start gets this share of the time limit, at most ``START_MAX`` seconds."""
+BOUNDS_SHARE, BOUNDS_MAX = 0.25, 5.0
+"""LP bound tightening (``auto``, ``lp``) gets this share of the time limit, at most
+``BOUNDS_MAX`` seconds, unless the problem was given a budget."""
+
+
+def uses_pyomo(problem, options: SolveOptions) -> bool:
+    """The Pyomo path: asked for, or ``auto`` once the caller touched the Pyomo model."""
+    return options.path == "pyomo" or (options.path == "auto" and problem.has_model)
+
+
+def adjoint_stream(problem, options: SolveOptions):
+    """The neural adjoint in its own process (:mod:`nsmlib.methods.hybrid`), or a null
+    context without ``hybrid``."""
+    if not options.hybrid:
+        return nullcontext(None)
+    from nsmlib.methods.hybrid import AdjointStream
+
+    opts = dict(options.hybrid) if isinstance(options.hybrid, dict) else {}
+    opts.setdefault("seed", options.seed)
+    return AdjointStream(problem.network, problem.targets, problem.space, opts)
+
+
+def solve_milp(problem, options: SolveOptions, clock: SolveClock | None = None) -> InversionResult:
+    """HiGHS on the exact MILP (with the neural adjoint beside it when ``options.hybrid``)."""
+    clock = clock or SolveClock(options)
+    if options.hybrid and uses_pyomo(problem, options):
+        raise InputError("the hybrid hands designs to highspy; use path='matrix'")
+    with adjoint_stream(problem, options) as stream:
+        return milp_from(problem, options, clock, options.start, stream)
+
+
+def _start(problem, options, clock, start, stream):
+    """The starting design ``(xs, objective)`` and the trace point it makes."""
+    xs0, obj0, source = None, np.inf, "start"
+    ts = time.perf_counter()
+    if isinstance(start, str) and start == "gradient":
+        budget = max(0.05, min(START_MAX, START_SHARE * options.time_limit))
+        xs0, obj0 = problem.starting_design(
+            seed=options.seed, budget=budget, do_polish=options.do_polish
+        )
+        source = "gradient"
+    elif start is not None:
+        xs0, obj0 = problem.given_start(start)
+    clock.timings["start"] = time.perf_counter() - ts
+    if xs0 is not None:
+        clock.emit(TracePoint(clock.elapsed(), obj0, -np.inf, source))
+    if stream is not None:
+        got = stream.poll()
+        if got is not None and got[1] < obj0 - 1e-12:
+            xs0, obj0 = got[0], float(got[1])
+            clock.emit(TracePoint(clock.elapsed(), obj0, -np.inf, "adjoint"))
+    return xs0, obj0
+
+
+def _run_solver(problem, options, clock, milp, pyomo, start_vec, stream):
+    """One HiGHS solve (highspy or Pyomo): ``(output, designs, own outputs)``."""
+    network = problem.network
+    inject = None
+    if stream is not None:
+
+        def inject():
+            got = stream.poll()
+            if got is None:
+                return None
+            xs = got[0]
+            point = milp.point(network, xs, problem.targets, problem.space)
+            return point, problem.objective_of(xs), "adjoint"
+
+    common = dict(
+        time_limit=max(0.05, clock.remaining()),
+        threads=options.threads,
+        mip_gap=options.mip_gap,
+        abs_gap=options.abs_gap,
+        on_progress=clock.relay(clock.elapsed(), skip=("start",)),
+        stop=options.stop,
+    )
+    if pyomo:
+        from nsmlib.solvers.pyomo_solve import solve_pyomo
+
+        model = problem.model
+        start_map = None
+        if start_vec is not None:
+            start_map = {id(v): val for v, val in zip(model.columns, start_vec, strict=True)}
+        out = solve_pyomo(model, solver=options.solver, start=start_map, **common)
+        if out.values is None:
+            return out, None, None
+        xs = [model.x[i].value for i in range(network.input_size)]
+        ys = [model.y[k].value for k in range(network.output_size)]
+        if any(v is None for v in xs):
+            return out, None, None
+        own = None if any(v is None for v in ys) else np.asarray(ys, dtype=np.float64)[None]
+        return out, np.asarray(xs, dtype=np.float64)[None, :], own
+    from nsmlib.solvers.highs import solve_highs
+
+    out = solve_highs(
+        milp.c, milp.A, milp.row_lower, milp.row_upper, milp.col_lower, milp.col_upper,
+        milp.integrality, start=start_vec, inject=inject, log=options.log, **common,
+    )  # fmt: skip
+    if out.values is None:
+        return out, None, None
+    return out, out.values[milp.x_cols], out.values[milp.y_cols]
+
+
+def milp_from(problem, options, clock, start, stream=None) -> InversionResult:
+    """Bounds, start, build and the HiGHS solve, from ``start`` (``"gradient"``, designs or
+    ``None``) and with an adjoint ``stream`` (or ``None``)."""
+    if problem.bounds_pending:
+        problem.bounds_budget_default(min(BOUNDS_MAX, BOUNDS_SHARE * options.time_limit))
+    tb = time.perf_counter()
+    bounds = problem.bounds
+    clock.timings["bounds"] = time.perf_counter() - tb
+    xs0, obj0 = _start(problem, options, clock, start, stream)
+    info = dict(unstable=bounds.unstable_per_layer(), bounds_method=bounds.method)
+    if options.stopped:
+        return answer(
+            problem, clock, "interrupted", xs0, 0.0, "milp", "stopped before the MILP",
+            binaries=0, **info,
+        )  # fmt: skip
+    tbuild = time.perf_counter()
+    pyomo = uses_pyomo(problem, options)
+    milp = problem.milp
+    if pyomo:
+        problem.model  # noqa: B018  (built now, so its time counts as build time)
+    clock.timings["build"] = time.perf_counter() - tbuild
+    tsolve = time.perf_counter()
+    start_vec = None
+    if xs0 is not None:
+        start_vec = milp.point(problem.network, xs0, problem.targets, problem.space)
+    out, xs_milp, own_milp = _run_solver(problem, options, clock, milp, pyomo, start_vec, stream)
+    clock.timings["solve"] = time.perf_counter() - tsolve
+
+    best_xs, best, own = None, np.inf, None
+    if xs_milp is not None:
+        from nsmlib.design import snap_designs
+
+        best_xs = snap_designs(problem.space, xs_milp)
+        best, own = problem.objective_of(best_xs), own_milp
+        polishable = problem.space.grid is None and not problem.space.linear_rows()[3]
+        if options.do_polish and polishable and not pyomo and time.perf_counter() < clock.deadline:
+            pol = problem.polish_all(best_xs)
+            if pol is not None and problem.objective_of(pol) < best:
+                best_xs, best, own = pol, problem.objective_of(pol), None
+    if xs0 is not None and obj0 < best and not pyomo:
+        best_xs, best, own = xs0, obj0, None
+    if stream is not None:
+        stream.poll()
+        if stream.best is not None and out.status != "infeasible":
+            xa = stream.best[0]
+            if problem.objective_of(xa) < best - 1e-12:
+                best_xs, best, own = xa, problem.objective_of(xa), None
+    status = out.status
+    bound = max(float(out.bound), 0.0)  # an L1 error is never negative
+    if status == "infeasible":
+        best_xs, best, own = None, np.inf, None
+    gap = relative_gap(best, bound, options.abs_gap)
+    if status in ("time_limit", "interrupted") and gap == 0.0:
+        status = "optimal"
+    if status == "optimal" and gap > max(options.mip_gap, 1e-9) * 1.0001:
+        status = "time_limit"  # the final design's gap is what certifies, not HiGHS's word
+    trace = clock.trace
+    if best_xs is not None and (not trace or best < trace[-1].incumbent - 1e-12):
+        clock.emit(TracePoint(clock.elapsed(), best, bound, "polish"))
+    elif trace and np.isfinite(bound) and bound > trace[-1].bound:
+        clock.emit(TracePoint(clock.elapsed(), trace[-1].incumbent, bound, "milp"))
+    return answer(
+        problem, clock, status, best_xs, bound, "milp", out.message, own=own,
+        abs_gap=options.abs_gap, binaries=milp.num_binaries,
+        milp_objective=float(out.objective) if np.isfinite(out.objective) else None,
+        nodes=out.nodes, **info,
+    )  # fmt: skip

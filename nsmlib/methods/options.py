@@ -1,0 +1,110 @@
+"""The options of one solve, in one dataclass, and the clock and trace that a solve shares.
+
+:class:`SolveOptions` is what every solve method of :data:`nsmlib.methods.METHODS` takes beside
+the problem; :class:`SolveClock` holds the wall-clock start, the deadline, the trace and the
+per-stage timings of one call of :meth:`nsmlib.InverseProblem.solve`, so that a method that runs
+others (the ``auto`` portfolio) hands them one clock and one trace.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from nsmlib.errors import InputError
+from nsmlib.result import ABS_GAP, TracePoint
+
+
+@dataclass
+class SolveOptions:
+    """Options of :meth:`nsmlib.InverseProblem.solve` (see there for each one)."""
+
+    time_limit: float = 60.0
+    threads: int | None = None
+    mip_gap: float = 1e-4
+    abs_gap: float = ABS_GAP
+    start: str | np.ndarray | None = "gradient"
+    do_polish: bool = True
+    seed: int = 0
+    path: str = "auto"
+    solver: str = "highs"
+    method: str = "auto"
+    on_progress: Callable[[TracePoint], None] | None = None
+    stop: threading.Event | None = None
+    log: bool = False
+    hybrid: bool | dict = False
+
+    def __post_init__(self) -> None:
+        try:
+            limit = float(self.time_limit)
+        except (TypeError, ValueError):
+            raise InputError(f"time limit must be a number, got {self.time_limit!r}") from None
+        if not math.isfinite(limit) or limit <= 0:
+            raise InputError(f"time limit must be positive and finite, got {self.time_limit!r}")
+        self.time_limit = limit
+        if self.path not in ("auto", "matrix", "pyomo"):
+            raise InputError(f"unknown path {self.path!r}; use 'auto', 'matrix' or 'pyomo'")
+
+    @property
+    def stopped(self) -> bool:
+        """Whether the caller has asked the solve to stop."""
+        return self.stop is not None and self.stop.is_set()
+
+
+@dataclass
+class SolveClock:
+    """Wall clock, trace and stage timings of one solve.
+
+    Attributes
+    ----------
+    t0
+        :func:`time.perf_counter` at the start of the pipeline; trace seconds count from it.
+    deadline
+        ``t0`` plus the time limit.
+    trace
+        Every :class:`~nsmlib.result.TracePoint` emitted so far.
+    timings
+        Seconds per stage (``bounds``, ``start``, ``build``, ``solve``, ``bab``, ...).
+    """
+
+    options: SolveOptions
+    t0: float = field(default_factory=time.perf_counter)
+    trace: list[TracePoint] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)
+    transform: Callable[[TracePoint], TracePoint] | None = None
+
+    @property
+    def deadline(self) -> float:
+        return self.t0 + self.options.time_limit
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.t0
+
+    def remaining(self) -> float:
+        return self.deadline - time.perf_counter()
+
+    def emit(self, pt: TracePoint) -> None:
+        """Record a progress event and pass it to the caller's ``on_progress``."""
+        if self.transform is not None:
+            pt = self.transform(pt)
+        self.trace.append(pt)
+        if self.options.on_progress is not None:
+            try:
+                self.options.on_progress(pt)
+            except Exception:  # a broken progress callback never breaks the solve
+                pass
+
+    def relay(self, offset: float, skip: tuple[str, ...] = ()) -> Callable[[TracePoint], None]:
+        """A progress callback for a sub-solver whose seconds start ``offset`` after ``t0``."""
+
+        def forward(pt: TracePoint) -> None:
+            if pt.source in skip:
+                return
+            self.emit(TracePoint(pt.seconds + offset, pt.incumbent, pt.bound, pt.source, pt.nodes))
+
+        return forward
