@@ -7,8 +7,8 @@ import torch
 from nets import small_nets
 
 from nsmlib import InverseProblem, invert
-from nsmlib.enumeration import enumerate_patterns
 from nsmlib.errors import DimensionError, InputError
+from nsmlib.methods.enumeration import enumerate_patterns
 from nsmlib.network import random_mlp
 
 
@@ -140,7 +140,7 @@ def test_bad_input_is_named():
 
 def test_paper_net_certified_inversion(paper_nets_dir):
     """The paper's real 4 -> 100 -> 100 -> 201 net, reachable targets: certified optimum 0."""
-    from nsmlib.readers import read_network
+    from nsmlib.io import read_network
 
     net = read_network(paper_nets_dir / "photonic_net_smallertst.ckpt")
     rng = np.random.default_rng(0)

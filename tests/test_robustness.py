@@ -58,7 +58,7 @@ def test_bad_input():
 
 
 def test_cli_robustness_json(tmp_path):
-    from nsmlib.export import to_onnx
+    from nsmlib.io.export import to_onnx
 
     net = random_mlp([3, 8, 8, 2], seed=1)
     to_onnx(net, tmp_path / "n.onnx")

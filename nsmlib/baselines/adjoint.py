@@ -24,7 +24,8 @@ Several targets are handled in one batch (``targets`` of shape ``(k, K)``: ``k x
 rows through the network at once), each its own independent problem.  On grids the best design
 is rounded to the grid and re-evaluated; under selection and fixed inputs it is repaired
 (:func:`nsmlib.heuristics.start.repair_designs`).  The descent itself is
-:func:`nsmlib.heuristics.adjoint.adjoint_search`.  The result is an :class:`~nsmlib.result.InversionResult`
+:func:`nsmlib.heuristics.adjoint.adjoint_search`.  The result is an
+:class:`~nsmlib.result.InversionResult`
 (``method="adjoint"``, status ``heuristic``, no bound) with the objective re-simulated in
 float64, so notebooks compare it with the MILP side by side.
 """
@@ -38,6 +39,7 @@ import numpy as np
 from nsmlib.design import DesignSpace, as_design_space
 from nsmlib.heuristics.adjoint import adjoint_search
 from nsmlib.io import read_network
+from nsmlib.methods.answer import forward_error
 from nsmlib.result import InversionResult, TracePoint
 
 
@@ -167,4 +169,5 @@ def baseline_result(network, x, target, seconds, method, trace=None) -> Inversio
         method=method,
         bounds_method="-",
         target=t.copy(),
+        forward_error=forward_error(network, x[None, :]),
     )

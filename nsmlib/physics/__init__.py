@@ -15,7 +15,7 @@ from functools import cache
 
 import numpy as np
 
-from nsmlib.errors import InputError
+from nsmlib.errors import DimensionError, InputError
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,37 @@ class Simulator:
         if sampler is not None:
             return sampler(m, rng)
         return self.lower + (self.upper - self.lower) * rng.random((m, self.input_size))
+
+
+def nonnegative_designs(x: np.ndarray, n: int, what: str) -> np.ndarray:
+    """``x`` as an ``(m, n)`` float64 array of finite, nonnegative design values.
+
+    Parameters
+    ----------
+    x
+        ``(m, n)`` designs, or one design ``(n,)`` (returned as ``(1, n)``).
+    n
+        Inputs per design.
+    what
+        What the values are, for the messages (e.g. ``"layer counts"``).
+
+    Raises
+    ------
+    nsmlib.errors.DimensionError
+        When ``x`` is not ``(m, n)`` or ``(n,)``.
+    nsmlib.errors.InputError
+        When a value is NaN, infinite or negative.
+    """
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 1:
+        x = x[None, :]
+    if x.ndim != 2 or x.shape[1] != n:
+        raise DimensionError(f"designs must have shape (m, {n}); got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError(f"{what} hold NaN or infinite values")
+    if np.any(x < 0.0):
+        raise InputError(f"{what} must be nonnegative")
+    return x
 
 
 SIMULATORS: dict[str, str] = {

@@ -61,7 +61,7 @@ from pathlib import Path
 import numpy as np
 
 from nsmlib.errors import DimensionError, InputError
-from nsmlib.physics import Simulator
+from nsmlib.physics import Simulator, nonnegative_designs
 
 WAVELENGTHS = np.arange(400.0, 701.0, 10.0)
 """The output axis: 31 wavelengths in nm, 400-700 nm in 10 nm steps."""
@@ -205,16 +205,7 @@ def simulate(x: np.ndarray) -> np.ndarray:
     numpy.ndarray
         ``(m, 31)`` float64 reflectance at :data:`WAVELENGTHS`.
     """
-    x = np.asarray(x, dtype=float)
-    if x.ndim == 1:
-        x = x[None, :]
-    n = len(INK_NAMES)
-    if x.ndim != 2 or x.shape[1] != n:
-        raise DimensionError(f"designs must have shape (m, {n}); got {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise InputError("layer counts hold NaN or infinite values")
-    if np.any(x < 0.0):
-        raise InputError("layer counts must be nonnegative")
+    x = nonnegative_designs(x, len(INK_NAMES), "layer counts")
     return reflectance(x @ _library()["absorbance"])
 
 

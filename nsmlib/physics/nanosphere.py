@@ -68,7 +68,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from nsmlib.errors import DimensionError, InputError
-from nsmlib.physics import Simulator
+from nsmlib.physics import Simulator, nonnegative_designs
 
 WAVELENGTHS = np.linspace(400.0, 800.0, 201)
 """The output axis: 201 vacuum wavelengths in nm, 400-800 nm in 2 nm steps."""
@@ -245,15 +245,7 @@ def simulate(x: np.ndarray, jobs: int | None = 1) -> np.ndarray:
         ``(m, 201)`` float64 :math:`\\sigma_\\mathrm{sca}` at :data:`WAVELENGTHS`, divided by
         :data:`UNIT_NM2`.
     """
-    x = np.asarray(x, dtype=float)
-    if x.ndim == 1:
-        x = x[None, :]
-    if x.ndim != 2 or x.shape[1] != N_LAYERS:
-        raise DimensionError(f"designs must have shape (m, {N_LAYERS}); got {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise InputError("designs hold NaN or infinite thicknesses")
-    if np.any(x < 0.0):
-        raise InputError("layer thicknesses must be nonnegative")
+    x = nonnegative_designs(x, N_LAYERS, "layer thicknesses")
     if jobs is None or jobs < 1:
         import os
 

@@ -1,2 +1,14 @@
-"""Plotly figures: results of inversions (:mod:`nsmlib.plots.results`) and the linear regions
-of small networks (:mod:`nsmlib.plots.regions`)."""
+"""Plotly figures of the workbench, one module per topic (the shared style is in ``_style``).
+
+* inversions: :mod:`~nsmlib.plots.results` (target vs prediction, the four-panel dashboard),
+  :mod:`~nsmlib.plots.gap` (incumbent and bound against time), :mod:`~nsmlib.plots.design`
+  (a design over its box), :mod:`~nsmlib.plots.hybrid` (methods compared, incumbents by source);
+* networks and bounds: :mod:`~nsmlib.plots.regions` (linear regions of small networks, computed
+  by :mod:`nsmlib.analysis.regions`), :mod:`~nsmlib.plots.bounds` (stability, interval widths,
+  discrete designs, tables), :mod:`~nsmlib.plots.robustness` (certified worst cases),
+  :mod:`~nsmlib.plots.bab` (branch-and-bound trees);
+* physics: :mod:`~nsmlib.plots.colours` (swatches), :mod:`~nsmlib.plots.spectra` (spectra,
+  nanospheres), :mod:`~nsmlib.plots.training` (surrogate training),
+  :mod:`~nsmlib.plots.separation` (spectral separation), :mod:`~nsmlib.plots.selection`
+  (material selection).
+"""

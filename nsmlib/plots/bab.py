@@ -6,7 +6,7 @@ r"""Plotly figures of a branch-and-bound search (:mod:`nsmlib.bab`).
   :math:`\|F(x) - t\|_1` or over the network's linear regions (:mod:`nsmlib.plots.regions`);
 - :func:`plot_unstable_by_depth`: how many ReLUs stay unstable as the boxes shrink;
 - :func:`plot_bab_progress`: incumbent and bound against time
-  (:func:`nsmlib.plots.results.gap_trace`) with the node count.
+  (:func:`nsmlib.plots.gap.gap_trace`) with the node count.
 """
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ import numpy as np
 import plotly.graph_objects as go
 
 from nsmlib.errors import DimensionError
+from nsmlib.plots._style import TEMPLATE, trace_points
+from nsmlib.plots.gap import gap_trace
 
 STATUS_COLOURS = {
     "branched": "#7f7f7f",
@@ -119,7 +121,7 @@ def plot_tree(tree, max_nodes: int = 500, title: str | None = None) -> go.Figure
         title=title or f"branch-and-bound tree ({shown} of {len(tree)} nodes)",
         xaxis={"visible": False},
         yaxis_title="depth",
-        template="plotly_white",
+        template=TEMPLATE,
         height=480,
         legend={"orientation": "h", "y": -0.1},
     )
@@ -155,7 +157,8 @@ def plot_boxes_2d(
     max_boxes
         Leaves drawn at most.
     """
-    from nsmlib.plots.regions import plot_objective_2d, plot_regions_2d, region_grid
+    from nsmlib.analysis.regions import region_grid
+    from nsmlib.plots.regions import plot_objective_2d, plot_regions_2d
 
     if network.input_size != 2:
         raise DimensionError(
@@ -231,7 +234,7 @@ def plot_unstable_by_depth(tree, title: str | None = None) -> go.Figure:
         title=title or "unstable ReLUs as the boxes shrink",
         xaxis_title="depth (each level halves one input's width)",
         yaxis_title="unstable ReLUs",
-        template="plotly_white",
+        template=TEMPLATE,
         height=380,
     )
     return fig
@@ -239,10 +242,8 @@ def plot_unstable_by_depth(tree, title: str | None = None) -> go.Figure:
 
 def plot_bab_progress(trace, title: str | None = None) -> go.Figure:
     """Incumbent and certified bound against seconds, with the node count on a second axis."""
-    from nsmlib.plots.results import gap_trace
-
     fig = gap_trace(trace, title=title)
-    pts = list(getattr(trace, "trace", trace) or [])
+    pts = trace_points(trace)
     if pts:
         fig.add_trace(
             go.Scatter(
@@ -460,7 +461,7 @@ def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 90
         row=2, col=2,
     )  # fmt: skip
     fig.update_layout(
-        template="plotly_white",
+        template=TEMPLATE,
         width=width,
         height=height,
         hovermode="closest",

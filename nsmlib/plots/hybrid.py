@@ -28,7 +28,18 @@ import numpy as np
 import plotly.graph_objects as go
 
 from nsmlib.plots import results as rp
-from nsmlib.solvers.highs import relative_gap
+from nsmlib.plots._style import (
+    BOUND_COLOR,
+    LEGEND_TOP,
+    OBJECTIVE_TITLE,
+    heading,
+    new_figure,
+    styled,
+    time_axes,
+    trace_points,
+)
+from nsmlib.plots.gap import gap_trace_data
+from nsmlib.result import relative_gap
 
 #: incumbent sources in drawing order, with their colours and marker symbols
 SOURCE_STYLE: dict[str, tuple[str, str]] = {
@@ -61,12 +72,6 @@ __all__ = [
 ]
 
 
-def _points(trace: Any) -> list:
-    if hasattr(trace, "trace") and not isinstance(trace, list | tuple):
-        trace = trace.trace
-    return list(trace or [])
-
-
 def marker_name(source: str) -> str:
     """Name of the marker trace of one source (``"found by adjoint"``)."""
     return f"found by {source}"
@@ -81,7 +86,7 @@ def incumbents_by_source(trace: Any) -> dict[str, dict[str, list[float]]]:
     Parameters
     ----------
     trace
-        A list of :class:`~nsmlib.solvers.highs.TracePoint` or a result with a ``trace``.
+        A list of :class:`~nsmlib.result.TracePoint` or a result with a ``trace``.
 
     Returns
     -------
@@ -90,7 +95,7 @@ def incumbents_by_source(trace: Any) -> dict[str, dict[str, list[float]]]:
     """
     out: dict[str, dict[str, list[float]]] = {}
     best = np.inf
-    for pt in _points(trace):
+    for pt in trace_points(trace):
         inc = float(pt.incumbent)
         if np.isfinite(inc) and inc < best:
             best = inc
@@ -111,7 +116,7 @@ def gap_series(trace: Any, until: float | None = None) -> dict[str, list[float]]
     """
     xs, ys = [], []
     inc, bnd = np.inf, -np.inf
-    for pt in _points(trace):
+    for pt in trace_points(trace):
         inc = min(inc, float(pt.incumbent))
         bnd = max(bnd, float(pt.bound))
         gap = relative_gap(inc, bnd)
@@ -184,21 +189,17 @@ def race(
         Per run: ``"<label> · incumbent"`` and ``"<label> · bound"`` step lines; then one
         marker trace per source (:func:`marker_name`) across all runs.
     """
-    fig = rp._new_figure(
-        False,
-        title={"text": title} if title else None,
+    fig = new_figure(
+        title=heading(title),
         width=width,
         height=height,
-        xaxis_title="seconds",
-        yaxis_title=rp.OBJECTIVE_TITLE,
-        yaxis_type="log" if log_y else None,
-        xaxis_rangemode="tozero",
+        **time_axes(log_y=log_y),
     )
     seen: set[str] = set()
     markers = []
     for i, (label, trace) in enumerate(runs.items()):
         color = RUN_COLORS[i % len(RUN_COLORS)]
-        d = rp.gap_trace_data(trace, until=until)
+        d = gap_trace_data(trace, until=until)
         for key, dash in (("incumbent", "solid"), ("bound", "dash")):
             fig.add_trace(
                 go.Scatter(
@@ -228,15 +229,11 @@ def gap_race(
 ) -> go.Figure:
     """The relative gap of each run against seconds (log axis; a certified run drops to
     :data:`LOG_FLOOR`)."""
-    fig = rp._new_figure(
-        False,
-        title={"text": title} if title else None,
+    fig = new_figure(
+        title=heading(title),
         width=width,
         height=height,
-        xaxis_title="seconds",
-        yaxis_title="gap (f − bound) / |f|",
-        yaxis_type="log",
-        xaxis_rangemode="tozero",
+        **time_axes("gap (f − bound) / |f|", log_y=True),
     )
     for i, (label, trace) in enumerate(runs.items()):
         d = gap_series(trace, until=until)
@@ -288,9 +285,9 @@ def ramp_errors(
     groups = _nested(objectives)
     bounds = dict(bound) if isinstance(bound, Mapping) else {"": bound}
     fig = make_subplots(rows=1, cols=len(groups), subplot_titles=[g for g in groups if g] or None)
-    fig.update_layout(
-        template="plotly_white",
-        title={"text": title} if title else None,
+    styled(
+        fig,
+        title=heading(title),
         width=width,
         height=height,
         margin={"l": 60, "r": 20, "t": 70, "b": 50},
@@ -307,7 +304,7 @@ def ramp_errors(
                     legendgroup="bound",
                     showlegend=col == 1,
                     mode="lines",
-                    line={"color": rp.BOUND_COLOR, "width": 1},
+                    line={"color": BOUND_COLOR, "width": 1},
                     fill="tozeroy",
                     fillcolor="rgba(44, 160, 44, 0.15)",
                 ),
@@ -330,7 +327,7 @@ def ramp_errors(
             )
         fig.update_xaxes(title_text="gray level g (t = g everywhere)", row=1, col=col)
         fig.update_yaxes(type="log" if log_y else None, row=1, col=col)
-    fig.update_yaxes(title_text=rp.OBJECTIVE_TITLE, row=1, col=1)
+    fig.update_yaxes(title_text=OBJECTIVE_TITLE, row=1, col=1)
     return fig
 
 
@@ -340,15 +337,14 @@ def _bars(
     """Grouped bars: x = group (surrogate), one bar (colour) per method."""
     groups = _nested(values)
     methods = list(dict.fromkeys(m for g in groups.values() for m in g))
-    fig = rp._new_figure(
-        False,
-        title={"text": title} if title else None,
+    fig = new_figure(
+        title=heading(title),
         height=height,
         yaxis_title=axis,
         yaxis_type="log" if log_y else None,
         barmode="group",
         showlegend=len(methods) > 1,
-        legend=rp._LEGEND,
+        legend=LEGEND_TOP,
     )
     for i, m in enumerate(methods):
         xs = [g for g in groups if m in groups[g]]

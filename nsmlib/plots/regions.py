@@ -1,191 +1,60 @@
 r"""Plotly figures of the linear regions of small ReLU networks, and of what the MILP sees.
 
-A ReLU network is affine on each set of designs that share an *activation pattern*
-:math:`s = (s^1, \dots, s^{L-1})`, :math:`s^l_j = [a^l_j(x) > 0]`; these sets are its linear
-regions (pieces).  The helpers here find them exactly on a line (:func:`breakpoints_1d`, by
-walking from piece to piece with :func:`nsmlib.polish.piece_maps`) and on a grid in the plane
-(:func:`region_grid`), and draw them together with the objective
-:math:`\|F(x) - t\|_1`, the stability of each neuron under pre-activation bounds and the big-M
-matrix.
+A ReLU network is affine on each of its linear regions, the sets of designs that share an
+activation pattern; :mod:`nsmlib.analysis.regions` finds them (exactly on a line, on a grid in
+the plane).  The figures here draw them together with the objective :math:`\|F(x) - t\|_1`,
+the stability of each neuron under pre-activation bounds and the big-M matrix:
+
+* one input: :func:`plot_network_1d` (every linear piece in its own colour);
+* two inputs: :func:`plot_regions_2d`, :func:`plot_objective_2d` over a
+  :class:`~nsmlib.analysis.regions.RegionGrid`, and :func:`add_designs` to mark designs on them;
+* bounds: :func:`plot_stability`, :func:`plot_neuron_bounds`;
+* the MILP: :func:`plot_milp_matrix`.
 
 Every function takes the library's own objects (:class:`~nsmlib.network.NetworkDefinition`,
 :class:`~nsmlib.bounds.NetworkBounds`, :class:`~nsmlib.formulation.matrix.MilpMatrices`) and
 returns a ``plotly.graph_objects.Figure``; the trace of a solve is drawn by
-:func:`nsmlib.plots.results.gap_trace`.
+:func:`nsmlib.plots.gap.gap_trace`.
 """
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import plotly.graph_objects as go
 from plotly.colors import qualitative
 from plotly.subplots import make_subplots
 
-from nsmlib.errors import DimensionError, InputError
-from nsmlib.polish import piece_maps
+from nsmlib.analysis.regions import (
+    RegionGrid,
+    activation_codes,
+    breakpoints_1d,
+    milp_column_names,
+    milp_row_names,
+    pattern_string,
+)
+from nsmlib.plots._style import (
+    SAMPLED_COLOUR,
+    STABILITY_COLOURS,
+    TEMPLATE,
+    colour_at,
+    named_bounds,
+)
 
 __all__ = [
-    "RegionGrid",
-    "activation_codes",
     "add_designs",
-    "breakpoints_1d",
-    "milp_column_names",
-    "milp_row_names",
-    "pattern_string",
     "plot_milp_matrix",
     "plot_network_1d",
     "plot_neuron_bounds",
     "plot_objective_2d",
     "plot_regions_2d",
     "plot_stability",
-    "region_grid",
-    "region_labels",
-    "split_pattern",
 ]
 
-#: colours of linear pieces (cycled); regions of a 2-D grid get a shuffled cycle of these
-PIECE_COLOURS: list[str] = list(qualitative.Plotly)
+#: colours of the regions of a 2-D grid (a shuffled cycle); 1-D pieces cycle the house palette
 REGION_COLOURS: list[str] = list(qualitative.Light24) + list(qualitative.Pastel)
-STABILITY_COLOURS = {"active": "#2ca02c", "inactive": "#9e9e9e", "unstable": "#d62728"}
 _BOUNDARY = "rgba(30, 30, 30, 0.85)"
-
-
-# -- activation patterns -------------------------------------------------------------------
-def activation_codes(network, X: np.ndarray) -> np.ndarray:
-    r"""Activation pattern of every ReLU at each design, concatenated over layers.
-
-    Parameters
-    ----------
-    network
-        A :class:`~nsmlib.network.NetworkDefinition`.
-    X
-        Designs, shape ``(m, n)``.
-
-    Returns
-    -------
-    numpy.ndarray
-        Boolean ``(m, R)`` with ``R = network.num_relus``; entry ``[i, r]`` is
-        :math:`a_r(x_i) > 0` (a pre-activation of exactly zero counts as off, as in
-        :meth:`~nsmlib.network.NetworkDefinition.activation_pattern`).
-    """
-    pre = network.pre_activations(np.atleast_2d(np.asarray(X, dtype=np.float64)))[:-1]
-    if not pre:
-        return np.zeros((np.atleast_2d(X).shape[0], 0), dtype=bool)
-    return np.concatenate([a > 0.0 for a in pre], axis=1)
-
-
-def region_labels(network, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Label each design by its activation pattern.
-
-    Parameters
-    ----------
-    network
-        A :class:`~nsmlib.network.NetworkDefinition`.
-    X
-        Designs, shape ``(m, n)``.
-
-    Returns
-    -------
-    labels : numpy.ndarray
-        Integer ``(m,)``: designs with equal labels lie in the same linear region.
-    codes : numpy.ndarray
-        Boolean ``(r, R)``: the pattern of each of the ``r`` regions found, in lexicographic
-        order (``codes[labels[i]]`` is the pattern of ``X[i]``).
-    """
-    codes = activation_codes(network, X)
-    unique, labels = np.unique(codes, axis=0, return_inverse=True)
-    return labels.reshape(-1), unique
-
-
-def split_pattern(code: np.ndarray, sizes: Sequence[int]) -> list[np.ndarray]:
-    """Split a concatenated pattern into one boolean array per ReLU layer.
-
-    Parameters
-    ----------
-    code
-        Boolean pattern of all ReLUs (a row of :func:`activation_codes`).
-    sizes
-        Width of each ReLU layer (``network.hidden_sizes``).
-
-    Returns
-    -------
-    list of numpy.ndarray
-        The per-layer pattern that :func:`nsmlib.polish.piece_maps` and
-        :func:`nsmlib.polish.solve_piece` take.
-    """
-    code = np.asarray(code, dtype=bool).reshape(-1)
-    if code.size != sum(sizes):
-        raise DimensionError(f"pattern has {code.size} entries but the layers have {sum(sizes)}")
-    return np.split(code, np.cumsum(sizes)[:-1])
-
-
-def pattern_string(code: np.ndarray, sizes: Sequence[int]) -> str:
-    """``"101|0110"``: one digit per ReLU, layers separated by ``|``.
-
-    Parameters
-    ----------
-    code
-        Boolean pattern of all ReLUs, concatenated over layers (a row of
-        :func:`activation_codes`).
-    sizes
-        Width of each ReLU layer (``network.hidden_sizes``).
-    """
-    return "|".join("".join("1" if b else "0" for b in p) for p in split_pattern(code, sizes))
-
-
-def breakpoints_1d(network, lower: float, upper: float, max_pieces: int = 100_000) -> np.ndarray:
-    r"""Exact breakpoints of a network with one input: where some pre-activation changes sign.
-
-    Starting at ``lower``, take the activation pattern just to the right of the current point;
-    on that piece every pre-activation is affine, :math:`a = A x + c`
-    (:func:`nsmlib.polish.piece_maps`), so the piece ends at the smallest root
-    :math:`-c_j / A_j` to the right.  Step there and repeat until ``upper``.  Pieces narrower
-    than :math:`10^{-9}` times the interval's length (floating-point slivers) are stepped over.
-
-    Parameters
-    ----------
-    network
-        A :class:`~nsmlib.network.NetworkDefinition` with ``input_size == 1``.
-    lower, upper
-        The interval.
-    max_pieces
-        Safety stop.
-
-    Returns
-    -------
-    numpy.ndarray
-        Sorted breakpoints strictly inside ``(lower, upper)``.  A breakpoint is a kink of
-        :math:`F` unless the neuron that switches there has no effect on the output.
-    """
-    if network.input_size != 1:
-        raise DimensionError(
-            f"breakpoints_1d needs one input, the network has {network.input_size}"
-        )
-    lower, upper = float(lower), float(upper)
-    if not lower < upper:
-        raise InputError(f"empty interval [{lower:g}, {upper:g}]")
-    eps = 1e-9 * max(upper - lower, 1.0)
-    points: list[float] = []
-    x = lower
-    for _ in range(max_pieces):
-        pattern = network.activation_pattern([min(x + eps, upper)])
-        roots = []
-        for A, c in piece_maps(network, pattern)[:-1]:
-            slope = A[:, 0]
-            moving = np.abs(slope) > 1e-300
-            r = -c[moving] / slope[moving]
-            roots.append(r[r > x + 0.5 * eps])
-        ahead = np.concatenate(roots) if roots else np.zeros(0)
-        nxt = float(ahead.min()) if ahead.size else np.inf
-        if nxt >= upper - 0.5 * eps:
-            break
-        points.append(nxt)
-        x = nxt
-    return np.asarray(points, dtype=np.float64)
 
 
 # -- 1-D -----------------------------------------------------------------------------------
@@ -200,7 +69,8 @@ def plot_network_1d(
     """:math:`F(x)` of a one-input network, each linear piece in its own colour.
 
     The curves are exact: every plotted function is affine between consecutive breakpoints
-    (:func:`breakpoints_1d`), so a polyline through them is the function itself.
+    (:func:`~nsmlib.analysis.regions.breakpoints_1d`), so a polyline through them is the
+    function itself.
 
     Parameters
     ----------
@@ -235,7 +105,7 @@ def plot_network_1d(
         vertical_spacing=0.08,
     )
     for i in range(len(xs) - 1):
-        colour = PIECE_COLOURS[i % len(PIECE_COLOURS)]
+        colour = colour_at(i)
         fig.add_vrect(
             x0=xs[i], x1=xs[i + 1], fillcolor=colour, opacity=0.08, line_width=0, row="all", col=1
         )
@@ -288,116 +158,12 @@ def plot_network_1d(
     fig.update_layout(
         title=title or f"{network.name}: {network.describe()}, {len(xs) - 1} linear pieces",
         height=300 + 180 * (n_rows - 1),
-        template="plotly_white",
+        template=TEMPLATE,
     )
     return fig
 
 
 # -- 2-D -----------------------------------------------------------------------------------
-@dataclass
-class RegionGrid:
-    """A two-input network evaluated on the cell centres of a regular grid over its box.
-
-    Attributes
-    ----------
-    x, y
-        Cell-centre coordinates of inputs 0 and 1, shapes ``(nx,)`` and ``(ny,)``.
-    labels
-        Region label of every cell, ``(ny, nx)`` (row ``i`` is ``y[i]``).
-    codes
-        Pattern of each region found, ``(r, R)`` (see :func:`region_labels`).
-    values
-        :math:`F` at every cell centre, ``(ny, nx, k)``.
-    sizes
-        ``network.hidden_sizes``.
-    lower, upper
-        The box.
-    """
-
-    x: np.ndarray
-    y: np.ndarray
-    labels: np.ndarray
-    codes: np.ndarray
-    values: np.ndarray
-    sizes: list[int]
-    lower: np.ndarray
-    upper: np.ndarray
-
-    @property
-    def num_regions(self) -> int:
-        """Number of linear regions that contain at least one cell centre."""
-        return int(self.codes.shape[0])
-
-    @property
-    def designs(self) -> np.ndarray:
-        """All cell centres as designs, ``(ny * nx, 2)``, in the order of ``labels.ravel()``."""
-        gx, gy = np.meshgrid(self.x, self.y)
-        return np.column_stack([gx.ravel(), gy.ravel()])
-
-    def boundaries(self) -> np.ndarray:
-        """Boolean ``(ny, nx)``: cells whose right or upper neighbour lies in another region."""
-        b = np.zeros(self.labels.shape, dtype=bool)
-        b[:, :-1] |= self.labels[:, :-1] != self.labels[:, 1:]
-        b[:-1, :] |= self.labels[:-1, :] != self.labels[1:, :]
-        return b
-
-    def objective(self, target: np.ndarray) -> np.ndarray:
-        r""":math:`\|F(x) - t\|_1` at every cell, ``(ny, nx)``."""
-        t = np.asarray(target, dtype=np.float64).reshape(1, 1, -1)
-        return np.abs(self.values - t).sum(axis=-1)
-
-    def minimum(self, target: np.ndarray) -> tuple[np.ndarray, float]:
-        """The cell centre with the smallest objective and that objective."""
-        obj = self.objective(target)
-        i, j = np.unravel_index(int(np.argmin(obj)), obj.shape)
-        return np.array([self.x[j], self.y[i]]), float(obj[i, j])
-
-    def pattern(self, region: int) -> list[np.ndarray]:
-        """Per-layer activation pattern of one region (see :func:`split_pattern`)."""
-        return split_pattern(self.codes[region], self.sizes)
-
-    def region_strings(self) -> list[str]:
-        """:func:`pattern_string` of every region."""
-        return [pattern_string(c, self.sizes) for c in self.codes]
-
-
-def region_grid(network, lower, upper, resolution: int = 200) -> RegionGrid:
-    """Evaluate a two-input network on a ``resolution x resolution`` grid of cell centres.
-
-    Cell centres are sampled, not the box's edges; with an even ``resolution`` no centre lies on
-    the box's mid-lines either (e.g. :math:`x_0 = 0` on a symmetric box), where hand-made
-    networks like to put boundaries.  A sample exactly on a boundary has a pre-activation of
-    zero, counts as off and may show up as a region of its own that has no area.  Regions
-    thinner than a cell can be missed: the count is a lower bound on the regions in the box.
-
-    Parameters
-    ----------
-    network
-        A :class:`~nsmlib.network.NetworkDefinition` with ``input_size == 2``.
-    lower, upper
-        The box: a number or one value per input.
-    resolution
-        Cells per side.
-    """
-    from nsmlib.bounds import check_box
-
-    if network.input_size != 2:
-        raise DimensionError(f"region_grid needs two inputs, the network has {network.input_size}")
-    if resolution < 2:
-        raise InputError(f"resolution must be at least 2, got {resolution}")
-    lo, up = check_box(network, lower, upper)
-    steps = (np.arange(resolution) + 0.5) / resolution
-    x = lo[0] + (up[0] - lo[0]) * steps
-    y = lo[1] + (up[1] - lo[1]) * steps
-    gx, gy = np.meshgrid(x, y)
-    X = np.column_stack([gx.ravel(), gy.ravel()])
-    labels, codes = region_labels(network, X)
-    values = network.forward(X).reshape(resolution, resolution, -1)
-    return RegionGrid(
-        x, y, labels.reshape(resolution, resolution), codes, values, network.hidden_sizes, lo, up
-    )
-
-
 def _boundary_trace(grid: RegionGrid, colour: str = _BOUNDARY) -> go.Heatmap:
     mask = np.where(grid.boundaries(), 1.0, np.nan)
     return go.Heatmap(
@@ -419,7 +185,7 @@ def plot_regions_2d(
     Parameters
     ----------
     grid
-        From :func:`region_grid`.
+        From :func:`~nsmlib.analysis.regions.region_grid`.
     boundaries
         Darken the cells where the pattern changes.
     title
@@ -455,7 +221,7 @@ def plot_regions_2d(
         yaxis_title="x1",
         width=620,
         height=560,
-        template="plotly_white",
+        template=TEMPLATE,
     )
     fig.update_yaxes(scaleanchor="x", scaleratio=1, constrain="domain")
     fig.update_xaxes(constrain="domain")
@@ -478,7 +244,7 @@ def plot_objective_2d(
     Parameters
     ----------
     grid
-        From :func:`region_grid`.
+        From :func:`~nsmlib.analysis.regions.region_grid`.
     target
         The target :math:`t`.
     boundaries
@@ -530,7 +296,7 @@ def plot_objective_2d(
         yaxis_title="x1",
         width=680,
         height=560,
-        template="plotly_white",
+        template=TEMPLATE,
         legend={"orientation": "h", "y": -0.15},
     )
     fig.update_yaxes(scaleanchor="x", scaleratio=1, constrain="domain")
@@ -581,12 +347,6 @@ def add_designs(
 
 
 # -- bounds and stability ------------------------------------------------------------------
-def _as_mapping(bounds) -> dict:
-    if isinstance(bounds, Mapping):
-        return dict(bounds)
-    return {bounds.method: bounds}
-
-
 def plot_stability(bounds, title: str | None = None) -> go.Figure:
     """Stacked bars: stably active, stably inactive and unstable ReLUs per layer.
 
@@ -598,7 +358,7 @@ def plot_stability(bounds, title: str | None = None) -> go.Figure:
     title
         Figure title.
     """
-    named = _as_mapping(bounds)
+    named = named_bounds(bounds)
     methods, layers, counts = [], [], {k: [] for k in STABILITY_COLOURS}
     for name, b in named.items():
         for l, c in enumerate(b.counts()):
@@ -624,7 +384,7 @@ def plot_stability(bounds, title: str | None = None) -> go.Figure:
         barmode="stack",
         title=title or f"ReLU stability ({totals})",
         yaxis_title="neurons",
-        template="plotly_white",
+        template=TEMPLATE,
         height=380,
     )
     return fig
@@ -651,7 +411,7 @@ def plot_neuron_bounds(
     title
         Figure title.
     """
-    named = _as_mapping(bounds)
+    named = named_bounds(bounds)
     first = next(iter(named.values()))
     n_hidden = first.num_hidden
     labels = [f"L{l}·n{j}" for l in range(n_hidden) for j in range(first.lower[l].size)]
@@ -683,7 +443,7 @@ def plot_neuron_bounds(
                 y=up - lo,
                 base=lo,
                 name=f"sampled range ({samples.shape[0]} designs)",
-                marker_color="black",
+                marker_color=SAMPLED_COLOUR,
                 customdata=np.column_stack([lo, up]),
                 hovertemplate="sampled %{x}: [%{customdata[0]:.4g}, %{customdata[1]:.4g}]"
                 "<extra></extra>",
@@ -694,68 +454,13 @@ def plot_neuron_bounds(
         barmode="group",
         title=title or "pre-activation bounds per neuron (zero inside: unstable)",
         yaxis_title="pre-activation a",
-        template="plotly_white",
+        template=TEMPLATE,
         height=420,
     )
     return fig
 
 
 # -- the MILP ------------------------------------------------------------------------------
-_KIND = re.compile(r"^(?P<name>\w+?)(\[(?P<layer>\d+)\])?$")
-
-
-def _network_copy(milp):
-    """The (first) network copy of an :class:`~nsmlib.formulation.design_rows.InverseMilp`, or
-    the :class:`~nsmlib.formulation.matrix.MilpMatrices` itself."""
-    return milp.copies[0] if hasattr(milp, "copies") else milp
-
-
-def milp_column_names(milp) -> list[str]:
-    """A readable name for every column of a :class:`~nsmlib.formulation.matrix.MilpMatrices`:
-    ``x[i]``, ``h[l][j]``, ``z[l][j]``, ``y[k]``, ``e[k]`` (of an inverse problem's MILP, the
-    first network copy's columns; design columns get ``q[i]`` / ``k[i]``)."""
-    names = [""] * milp.num_cols
-    full, milp = milp, _network_copy(milp)
-    for i, c in enumerate(getattr(full, "q_cols", [])):
-        if c >= 0:
-            names[c] = f"q[{i}]"
-    for i, c in enumerate(getattr(full, "k_cols", [np.zeros(0, int)])[0]):
-        if c >= 0:
-            names[c] = f"k[{i}]"
-    for i, c in enumerate(milp.x_cols):
-        names[c] = f"x[{i}]"
-    for l, (hc, zc) in enumerate(zip(milp.h_cols, milp.z_cols, strict=True)):
-        for j in np.flatnonzero(hc >= 0):
-            names[hc[j]] = f"h[{l}][{j}]"
-        for j in np.flatnonzero(zc >= 0):
-            names[zc[j]] = f"z[{l}][{j}]"
-    for k, c in enumerate(milp.y_cols):
-        names[c] = f"y[{k}]"
-    for k, c in enumerate(milp.e_cols):
-        names[c] = f"e[{k}]"
-    return names
-
-
-def milp_row_names(milp) -> list[str]:
-    """A readable name for every row: its kind (``relu_active``, ``relu_lower``, ``relu_upper``,
-    ``relu_on``, ``output``, ``l1_above``, ``l1_below``), layer and neuron or output index."""
-    names = []
-    kinds, milp = milp.row_kinds, _network_copy(milp)
-    for kind, start, stop in kinds:
-        m = _KIND.match(kind)
-        if m is None or m["layer"] is None:
-            names += [f"{kind}[{k}]" for k in range(stop - start)]
-            continue
-        l = int(m["layer"])
-        hc, zc = milp.h_cols[l], milp.z_cols[l]
-        if m["name"] in ("active", "relu_active"):
-            neurons = np.flatnonzero((hc >= 0) & (zc < 0))
-        else:
-            neurons = np.flatnonzero(zc >= 0)
-        names += [f"{m['name']}[{l}][{j}]" for j in neurons[: stop - start]]
-    return names
-
-
 def _fmt(v: float) -> str:
     return "∞" if v == np.inf else "−∞" if v == -np.inf else f"{v:.3g}"
 
@@ -810,7 +515,7 @@ def plot_milp_matrix(milp, title: str | None = None, max_text_cells: int = 800) 
         f"{milp.num_binaries} binaries",
         height=max(400, 24 * milp.num_rows + 200),
         width=max(600, 48 * milp.num_cols + 380),
-        template="plotly_white",
+        template=TEMPLATE,
         margin={"t": 160},
     )
     return fig

@@ -28,27 +28,23 @@ from typing import Any
 
 import numpy as np
 import plotly.graph_objects as go
-from plotly.colors import qualitative
 from plotly.subplots import make_subplots
 
 from nsmlib.errors import DimensionError, InputError
+from nsmlib.plots._style import (
+    BOUND_COLOR,
+    INCUMBENT_COLOR,
+    TEMPLATE,
+    colour_at,
+    heading,
+    styled,
+)
+from nsmlib.plots.gap import gap_trace_data
 
 __all__ = ["image_comparison", "pair_objectives", "time_vs_objective"]
 
-INCUMBENT_COLOR = "#d62728"
-BOUND_COLOR = "#2ca02c"
 SEARCH_COLORS = ("#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#17becf")
 _MARGIN = {"l": 60, "r": 20, "t": 60, "b": 50}
-
-
-def _layout(fig: go.Figure, title: str | None, height: int | None, width: int | None) -> None:
-    fig.update_layout(
-        template="plotly_white",
-        margin=_MARGIN,
-        title={"text": title} if title else None,
-        height=height,
-        width=width,
-    )
 
 
 def _trace_steps(trace: Sequence[tuple[int, float, float]]) -> tuple[np.ndarray, ...]:
@@ -58,28 +54,6 @@ def _trace_steps(trace: Sequence[tuple[int, float, float]]) -> tuple[np.ndarray,
     a = np.asarray(trace, dtype=np.float64).reshape(-1, 3)
     ok = np.isfinite(a[:, 2])
     return a[ok, 0], a[ok, 1], a[ok, 2]
-
-
-def _milp_series(milp: Any) -> tuple[list[float], list[float], list[float], list[float]]:
-    """Incumbent and bound step series of an :class:`~nsmlib.InversionResult`'s trace, both
-    extended to its final time."""
-    inc_x: list[float] = []
-    inc_y: list[float] = []
-    bnd_x: list[float] = []
-    bnd_y: list[float] = []
-    for pt in milp.trace:
-        if np.isfinite(pt.incumbent):
-            inc_x.append(float(pt.seconds))
-            inc_y.append(float(pt.incumbent))
-        if np.isfinite(pt.bound):
-            bnd_x.append(float(pt.seconds))
-            bnd_y.append(float(pt.bound))
-    end = float(milp.seconds)
-    for xs, ys in ((inc_x, inc_y), (bnd_x, bnd_y)):
-        if xs and end > xs[-1]:
-            xs.append(end)
-            ys.append(ys[-1])
-    return inc_x, inc_y, bnd_x, bnd_y
 
 
 def time_vs_objective(
@@ -175,11 +149,11 @@ def time_vs_objective(
                 col=col,
             )
     if milp is not None:
-        inc_x, inc_y, bnd_x, bnd_y = _milp_series(milp)
+        steps = gap_trace_data(milp.trace, until=float(milp.seconds))
         fig.add_trace(
             go.Scatter(
-                x=inc_x,
-                y=inc_y,
+                x=steps["incumbent_x"],
+                y=steps["incumbent_y"],
                 mode="lines",
                 line={"color": INCUMBENT_COLOR, "shape": "hv", "width": 2.5},
                 name="MILP incumbent",
@@ -190,8 +164,8 @@ def time_vs_objective(
         )
         fig.add_trace(
             go.Scatter(
-                x=bnd_x,
-                y=bnd_y,
+                x=steps["bound_x"],
+                y=steps["bound_y"],
                 mode="lines",
                 line={"color": BOUND_COLOR, "shape": "hv", "width": 2.5, "dash": "dot"},
                 name="MILP dual bound",
@@ -247,7 +221,7 @@ def time_vs_objective(
         type="log" if log_y else "linear", title_text="best objective Σ‖F(x)−t‖₁", row=1, col=1
     )
     fig.update_yaxes(type="log" if log_y else "linear", row=1, col=2)
-    _layout(fig, title, height, width)
+    styled(fig, margin=_MARGIN, title=heading(title), height=height, width=width)
     return fig
 
 
@@ -330,7 +304,7 @@ def pair_objectives(
         best = ", ".join(labels[pos[i]] for i in result.subset)
         title = f"{result.method}: objective of every pair; best {{{best}}}"
     fig.update_layout(
-        template="plotly_white",
+        template=TEMPLATE,
         title={"text": title},
         height=height,
         width=width,
@@ -394,7 +368,6 @@ def image_comparison(
         fig.add_trace(go.Image(z=img, name=name, hovertemplate=name + "<extra></extra>"), 1, k)
     if markers is not None:
         m = np.asarray(markers).reshape(-1, 2)
-        colors = qualitative.Plotly
         fig.add_trace(
             go.Scatter(
                 x=m[:, 1],
@@ -406,7 +379,7 @@ def image_comparison(
                 marker={
                     "symbol": "circle-open",
                     "size": 12,
-                    "color": [colors[i % len(colors)] for i in range(len(m))],
+                    "color": [colour_at(i) for i in range(len(m))],
                     "line": {"width": 2.5},
                 },
                 name="targets",
@@ -431,5 +404,5 @@ def image_comparison(
     fig.update_xaxes(showticklabels=False, showgrid=False, zeroline=False)
     fig.update_yaxes(showticklabels=False, showgrid=False, zeroline=False)
     fig.update_layout(showlegend=False)
-    _layout(fig, title, height, width)
+    styled(fig, margin=_MARGIN, title=heading(title), height=height, width=width)
     return fig

@@ -8,7 +8,7 @@ import pytest
 
 from nsmlib.plots import hybrid as hp
 from nsmlib.plots import results as rp
-from nsmlib.solvers.highs import TracePoint
+from nsmlib.result import TracePoint
 
 INF = float("inf")
 

@@ -1,39 +1,21 @@
-"""Selection baselines: brute force agrees with the shared-selection MILP, the GA finds the
-brute-force optimum deterministically, and the guards say what is wrong."""
+"""Brute-force selection (:mod:`nsmlib.baselines.selection.brute_force`): it agrees with the
+shared-selection MILP, pruning keeps the certificate, the cache is reused, the guards say what
+is wrong."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from selection_problems import EXACT, problem
 
 from nsmlib import invert, random_mlp
-from nsmlib.baselines import (
-    SubsetEvaluator,
-    brute_force_selection,
-    count_subsets,
-    genetic_selection,
-    subset_objective,
-)
+from nsmlib.baselines import SubsetEvaluator, brute_force_selection, count_subsets, subset_objective
 from nsmlib.errors import InputError
-
-EXACT = {"mip_gap": 1e-9, "time_limit": 30.0, "threads": 1}
-"""Exact solves: a tiny gap, and a limit that also covers importing torch on a loaded machine
-(the first gradient start of a process pays for it)."""
-
-
-def _problem(sizes, seed, used=(1, 3), k=3, noise=0.05):
-    """A seeded net and ``k`` targets near designs that use only the inputs ``used``."""
-    net = random_mlp(sizes, seed=seed)
-    rng = np.random.default_rng(seed)
-    x = np.zeros((k, sizes[0]))
-    x[:, list(used)] = rng.random((k, len(used)))
-    targets = net.forward(x) + noise * rng.standard_normal((k, sizes[-1]))
-    return net, targets
 
 
 @pytest.mark.parametrize("seed", [0])
 def test_certified_brute_force_equals_the_selection_milp(seed):
-    net, targets = _problem([5, 8, 8, 4], seed)
+    net, targets = problem([5, 8, 8, 4], seed)
     milp = invert(net, targets, 0.0, 1.0, select=2, **EXACT)
     assert milp.certified
     bf = brute_force_selection(net, targets, 0.0, 1.0, 2, certify=True, progress=False, **EXACT)
@@ -52,7 +34,7 @@ def test_certified_brute_force_equals_the_selection_milp(seed):
 
 
 def test_pruning_keeps_the_certificate():
-    net, targets = _problem([5, 8, 8, 4], 2, k=2)
+    net, targets = problem([5, 8, 8, 4], 2, k=2)
     pruned = brute_force_selection(net, targets, 0.0, 1.0, 2, certify=True, progress=False, **EXACT)
     full = brute_force_selection(
         net, targets, 0.0, 1.0, 2, certify=True, prune=False, progress=False, **EXACT
@@ -69,7 +51,7 @@ def test_pruning_keeps_the_certificate():
 
 def test_boxes_without_zero_enumerate_smaller_subsets():
     # with lower > 0 an input is either off (0) or in [0.3, 1]: fewer than D inputs may be best
-    net, targets = _problem([4, 6, 6, 3], 4, used=(0,), k=2)
+    net, targets = problem([4, 6, 6, 3], 4, used=(0,), k=2)
     milp = invert(net, targets, 0.3, 1.0, select=2, **EXACT)
     bf = brute_force_selection(net, targets, 0.3, 1.0, 2, certify=True, progress=False, **EXACT)
     assert set(bf.evaluated) == {(), (0,), (1,), (2,), (3,)} | {
@@ -81,7 +63,7 @@ def test_boxes_without_zero_enumerate_smaller_subsets():
 
 
 def test_heuristic_brute_force_table_and_cache():
-    net, targets = _problem([5, 8, 8, 4], 0)
+    net, targets = problem([5, 8, 8, 4], 0)
     cache: dict = {}
     ev = SubsetEvaluator(net, targets, 0.0, 1.0, heuristic="grid", cache=cache)
     bf = brute_force_selection(net, targets, 0.0, 1.0, 2, progress=False, evaluator=ev)
@@ -101,41 +83,6 @@ def test_heuristic_brute_force_table_and_cache():
     assert grad.method == "gradient" and grad.objective <= bf.objective + 1e-3
 
 
-def test_genetic_algorithm_finds_the_optimum_and_is_deterministic():
-    net, targets = _problem([9, 8, 8, 4], 3, used=(2, 6))
-    opts = dict(heuristic="grid", grid_steps=20, progress=False)
-    bf = brute_force_selection(net, targets, 0.0, 1.0, 2, **opts)
-    runs = [
-        genetic_selection(net, targets, 0.0, 1.0, 2, population=6, generations=15, seed=7, **opts)
-        for _ in range(2)
-    ]
-    ga = runs[0]
-    assert ga.subset == bf.subset
-    assert ga.objective == pytest.approx(bf.objective, abs=1e-9)
-    assert ga.evaluations <= count_subsets(9, 2)
-    assert len(ga.history) >= 2 and np.all(np.diff(ga.history) <= 0)
-    assert ga.history[-1] == ga.objective
-    assert all(len(s) == 2 == len(set(s)) for s in ga.evaluated)
-    assert runs[1].history == ga.history and runs[1].trace[-1][0] == ga.trace[-1][0]
-    assert list(runs[1].evaluated) == list(ga.evaluated)
-    other = genetic_selection(
-        net, targets, 0.0, 1.0, 2, population=6, generations=1, seed=8, **opts
-    )
-    assert list(other.evaluated) != list(ga.evaluated)[: len(other.evaluated)]
-
-
-def test_candidates_restrict_the_search():
-    net, targets = _problem([5, 8, 8, 4], 0)
-    bf = brute_force_selection(
-        net, targets, 0.0, 1.0, 2, candidates=[0, 2, 4], heuristic="grid", progress=False
-    )
-    assert set(bf.evaluated) == {(0, 2), (0, 4), (2, 4)}
-    ga = genetic_selection(
-        net, targets, 0.0, 1.0, 2, candidates=[0, 2, 4], heuristic="grid", progress=False
-    )
-    assert set(ga.evaluated) <= {(0, 2), (0, 4), (2, 4)} and ga.subset == bf.subset
-
-
 def test_limit_names_the_number_of_subsets():
     net = random_mlp([44, 4, 3], seed=0)
     t = np.zeros(3)
@@ -145,33 +92,7 @@ def test_limit_names_the_number_of_subsets():
         brute_force_selection(net, t, 0.0, 1.0, 2, limit=100, progress=False)
 
 
-def test_bad_inputs():
-    net, targets = _problem([5, 8, 8, 4], 0)
-    with pytest.raises(InputError, match="repeats"):
-        subset_objective(net, targets, 0.0, 1.0, [1, 1])
-    with pytest.raises(InputError, match="outside"):
-        subset_objective(net, targets, 0.0, 1.0, [7])
-    with pytest.raises(InputError, match="heuristic"):
-        subset_objective(net, targets, 0.0, 1.0, [1], heuristic="anneal")
+def test_bad_select():
+    net, targets = problem([5, 8, 8, 4], 0)
     with pytest.raises(InputError, match="select"):
         brute_force_selection(net, targets, 0.0, 1.0, 0, progress=False)
-    with pytest.raises(InputError, match="population"):
-        genetic_selection(net, targets, 0.0, 1.0, 2, population=1, progress=False)
-    empty = subset_objective(net, targets, 0.0, 1.0, [], certify=True)
-    assert empty.certified and np.all(empty.designs == 0.0)
-
-
-def test_plots_build():
-    from nsmlib.plots import selection as sp
-
-    net, targets = _problem([5, 8, 8, 4], 0)
-    opts = dict(heuristic="grid", progress=False)
-    bf = brute_force_selection(net, targets, 0.0, 1.0, 2, **opts)
-    ga = genetic_selection(net, targets, 0.0, 1.0, 2, population=4, generations=3, **opts)
-    milp = invert(net, targets, 0.0, 1.0, select=2, time_limit=5.0, threads=1)
-    fig = sp.time_vs_objective({"brute force": bf, "genetic": ga}, milp=milp)
-    assert len(fig.data) >= 4
-    names = [f"in {i}" for i in range(5)]
-    assert len(sp.pair_objectives(bf, names, truth=(1, 3)).data) >= 1
-    rgb = np.random.default_rng(0).random((4, 5, 3))
-    assert len(sp.image_comparison({"a": rgb, "b": rgb}, delta_e=rgb[..., 0]).data) == 3

@@ -1,8 +1,7 @@
-"""The halftone simulators: the Yule-Nielsen Neugebauer model, the ink library, the targets."""
+"""The halftone model (:mod:`nsmlib.physics.halftone.model`): the registered simulators, the
+Yule-Nielsen Neugebauer model against its explicit sum, the samplers, the gray ramp."""
 
 from __future__ import annotations
-
-import json
 
 import numpy as np
 import pytest
@@ -12,16 +11,6 @@ from nsmlib.physics import get
 from nsmlib.physics import halftone as ht
 
 WL = np.arange(400.0, 701.0, 10.0)
-
-
-@pytest.fixture(scope="module")
-def cmyk():
-    return ht.cmyk_simulator()
-
-
-@pytest.fixture(scope="module")
-def library():
-    return ht.library_simulator()
 
 
 @pytest.mark.parametrize(
@@ -127,36 +116,6 @@ def test_input_checks(cmyk) -> None:
         ht.halftone_simulator(["no such ink"])
 
 
-def test_ink_library() -> None:
-    inks = ht.ink_library()
-    names = [ink.name for ink in inks]
-    assert len(inks) >= 44 and len(set(names)) == len(names)
-    assert names[:8] == list(ht.PROCESS_INKS + ht.SPOT_INKS)
-    for ink in inks:
-        t = ink.transmittance
-        assert t.shape == (31,) and np.all(t > 0) and np.all(t <= 1)
-        assert np.abs(np.diff(t, 2)).max() < 0.1, ink.name  # smooth: bounded curvature
-        assert ink.color.startswith("#") and len(ink.color) == 7
-        assert all(0 <= c <= 1 for c in ink.rgb)
-    # chromatic inks spread around the hue circle: every 60-degree sector holds several
-    hues = np.array([ink.hue for ink in inks if np.hypot(*ink.lab[1:]) > 30])
-    sectors = np.bincount((hues // 60).astype(int), minlength=6)
-    assert np.all(sectors >= 3), sectors
-    paper = ht.paper_white()
-    assert np.all((paper > 0.8) & (paper < 0.9)) and np.abs(np.diff(paper, 2)).max() < 0.02
-    assert paper[:10].mean() > paper[-10:].mean()  # bluish
-
-
-def test_regeneration_is_deterministic() -> None:
-    text = ht.ink_library_text()
-    assert text == ht.INK_LIBRARY_PATH.read_text(), "run `python -m nsmlib.physics.halftone`"
-    assert ht.ink_library_text(ht.generate_ink_library()) == text
-    data = json.loads(text)
-    assert len(data["inks"]) == len(ht.ink_library())
-    other = ht.generate_ink_library(seed=ht.LIBRARY_SEED + 1)
-    assert other["inks"][:8] == data["inks"][:8] and other["inks"] != data["inks"]
-
-
 def test_gray_ramp(cmyk, library) -> None:
     for sim in (cmyk, ht.eight_ink_simulator(), library):
         ramp = ht.gray_ramp(sim)
@@ -170,45 +129,6 @@ def test_gray_ramp(cmyk, library) -> None:
         assert np.all(ramp[-1] <= ht.paper_white())
     assert ht.gray_ramp(cmyk, count=11).shape == (11, 31)
     assert ht.gray_levels(cmyk)[0] < 0.01
-
-
-def test_synthetic_painting(library) -> None:
-    p = ht.synthetic_painting(library, shape=(48, 64), seed=0)
-    assert p.image.shape == (48, 64, 31) and p.coverages.shape == (48, 64, 2)
-    i, j = p.inks
-    assert i != j and p.ink_names == (library.input_names[i], library.input_names[j])
-    assert p.coverages.min() >= 0 and p.coverages.max() <= 1
-    assert np.ptp(p.coverages[..., 0]) > 0.5 and np.ptp(p.coverages[..., 1]) > 0.5
-    # smooth: neighbouring pixels differ little
-    assert np.abs(np.diff(p.coverages, axis=0)).max() < 0.3
-    assert np.abs(np.diff(p.coverages, axis=1)).max() < 0.3
-    # exactly these two inks: each pixel is the simulator at the stored coverages
-    x = np.zeros((48 * 64, library.input_size))
-    x[:, i] = p.coverages[..., 0].ravel()
-    x[:, j] = p.coverages[..., 1].ravel()
-    np.testing.assert_allclose(p.image.reshape(-1, 31), library.simulate(x), rtol=1e-12)
-    two = ht.halftone_simulator([i, j])
-    np.testing.assert_allclose(
-        p.image.reshape(-1, 31), two.simulate(p.coverages.reshape(-1, 2)), rtol=1e-12
-    )
-    again = ht.synthetic_painting(library, seed=0)
-    np.testing.assert_array_equal(again.image, p.image)
-    assert ht.synthetic_painting(library, seed=1).inks != p.inks or not np.array_equal(
-        ht.synthetic_painting(library, seed=1).coverages, p.coverages
-    )
-    assert ht.synthetic_painting(shape=(8, 10)).image.shape == (8, 10, 31)
-
-
-def test_sample_targets(library) -> None:
-    p = ht.synthetic_painting(library, shape=(20, 30), seed=2)
-    spectra, pos = ht.sample_targets(p, 25, seed=3)
-    assert spectra.shape == (25, 31) and pos.shape == (25, 2)
-    assert len({tuple(r) for r in pos}) == 25
-    np.testing.assert_array_equal(spectra, p.image[pos[:, 0], pos[:, 1]])
-    again, pos2 = ht.sample_targets(p.image, 25, seed=3)
-    np.testing.assert_array_equal(pos, pos2)
-    with pytest.raises(InputError):
-        ht.sample_targets(p, 20 * 30 + 1)
 
 
 def test_library_sampler_is_sparse(library) -> None:

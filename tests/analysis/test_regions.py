@@ -1,17 +1,16 @@
-"""Linear regions of small networks (:mod:`nsmlib.plots.regions`): exact counts on hand-made
-nets, exact breakpoints, and every figure builds."""
+"""Linear regions of small networks (:mod:`nsmlib.analysis.regions`): exact counts on
+hand-made nets, exact breakpoints, region grids and the names of the MILP's columns and rows."""
 
 from __future__ import annotations
 
 import numpy as np
-import plotly.graph_objects as go
 import pytest
 
+from nsmlib.analysis import regions as ar
 from nsmlib.bounds import compute_bounds
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.formulation.matrix import build_milp
 from nsmlib.network import mlp, random_mlp
-from nsmlib.plots import regions as rg
 
 
 def abs_net():
@@ -50,39 +49,39 @@ def bands_net():
 def test_codes_and_labels_agree():
     net = random_mlp([2, 5, 4, 2], seed=4)
     X = np.random.default_rng(0).uniform(-1, 1, size=(500, 2))
-    codes = rg.activation_codes(net, X)
+    codes = ar.activation_codes(net, X)
     assert codes.shape == (500, 9) and codes.dtype == bool
-    labels, unique = rg.region_labels(net, X)
+    labels, unique = ar.region_labels(net, X)
     assert np.array_equal(unique[labels], codes)
     assert np.array_equal(codes[7], np.concatenate(net.activation_pattern(X[7])))
 
 
 def test_pattern_strings_split_by_layer():
     code = np.array([1, 0, 1, 0, 1, 1, 0], dtype=bool)
-    assert rg.pattern_string(code, [3, 4]) == "101|0110"
-    parts = rg.split_pattern(code, [3, 4])
+    assert ar.pattern_string(code, [3, 4]) == "101|0110"
+    parts = ar.split_pattern(code, [3, 4])
     assert [p.tolist() for p in parts] == [[True, False, True], [False, True, True, False]]
     with pytest.raises(DimensionError):
-        rg.split_pattern(code, [3, 3])
+        ar.split_pattern(code, [3, 3])
 
 
 # -- 1-D -------------------------------------------------------------------------------------
 def test_breakpoints_of_one_layer():
     net = mlp([np.array([[1.0], [-1.0]]), np.ones((1, 2))], [np.array([-0.5, -0.25]), np.zeros(1)])
-    assert np.allclose(rg.breakpoints_1d(net, -1.0, 1.0), [-0.25, 0.5])
-    assert np.allclose(rg.breakpoints_1d(net, 0.0, 1.0), [0.5])
-    assert rg.breakpoints_1d(net, 0.6, 1.0).size == 0
+    assert np.allclose(ar.breakpoints_1d(net, -1.0, 1.0), [-0.25, 0.5])
+    assert np.allclose(ar.breakpoints_1d(net, 0.0, 1.0), [0.5])
+    assert ar.breakpoints_1d(net, 0.6, 1.0).size == 0
 
 
 def test_breakpoints_of_two_layers():
-    assert np.allclose(rg.breakpoints_1d(abs_net(), -1.0, 1.0), [-0.5, 0.0, 0.5])
+    assert np.allclose(ar.breakpoints_1d(abs_net(), -1.0, 1.0), [-0.5, 0.0, 0.5])
 
 
 def test_breakpoints_match_sign_changes_on_a_fine_grid():
     net = random_mlp([1, 6, 4, 1], seed=3)
-    bps = rg.breakpoints_1d(net, -2.0, 2.0)
+    bps = ar.breakpoints_1d(net, -2.0, 2.0)
     xs = np.linspace(-2.0, 2.0, 200_001)
-    codes = rg.activation_codes(net, xs[:, None])
+    codes = ar.activation_codes(net, xs[:, None])
     changes = np.flatnonzero((codes[1:] != codes[:-1]).any(axis=1))
     assert bps.size == changes.size > 3
     step = xs[1] - xs[0]
@@ -91,7 +90,7 @@ def test_breakpoints_match_sign_changes_on_a_fine_grid():
 
 def test_network_is_affine_between_breakpoints():
     net = random_mlp([1, 5, 5, 2], seed=7)
-    bps = rg.breakpoints_1d(net, -1.5, 1.5)
+    bps = ar.breakpoints_1d(net, -1.5, 1.5)
     knots = np.concatenate([[-1.5], bps, [1.5]])
     x = np.random.default_rng(1).uniform(-1.5, 1.5, 300)
     exact = net.forward(x[:, None])
@@ -102,27 +101,15 @@ def test_network_is_affine_between_breakpoints():
 
 def test_breakpoints_reject_bad_input():
     with pytest.raises(DimensionError):
-        rg.breakpoints_1d(sectors_net(), -1.0, 1.0)
+        ar.breakpoints_1d(sectors_net(), -1.0, 1.0)
     with pytest.raises(InputError):
-        rg.breakpoints_1d(abs_net(), 1.0, -1.0)
-
-
-def test_plot_network_1d_draws_one_trace_per_piece():
-    fig = rg.plot_network_1d(abs_net(), -1.0, 1.0)
-    assert isinstance(fig, go.Figure)
-    pieces = [t for t in fig.data if (t.name or "").startswith("piece ")]
-    assert len(pieces) == 4
-    assert "4 linear pieces" in fig.layout.title.text
-    (marks,) = [t for t in fig.data if t.name == "breakpoints"]
-    assert np.allclose(marks.x, [-0.5, 0.0, 0.5])
-    bare = rg.plot_network_1d(abs_net(), -1.0, 1.0, preactivations=False)
-    assert not any((t.name or "").startswith("a[") for t in bare.data)
+        ar.breakpoints_1d(abs_net(), 1.0, -1.0)
 
 
 # -- 2-D -------------------------------------------------------------------------------------
 @pytest.mark.parametrize(("net", "regions"), [(sectors_net(), 6), (bands_net(), 4)])
 def test_region_counts_on_hand_made_nets(net, regions):
-    grid = rg.region_grid(net, -1.0, 1.0, resolution=60)
+    grid = ar.region_grid(net, -1.0, 1.0, resolution=60)
     assert grid.num_regions == regions
     assert grid.labels.shape == (60, 60)
     assert grid.values.shape == (60, 60, 1)
@@ -130,7 +117,7 @@ def test_region_counts_on_hand_made_nets(net, regions):
 
 
 def test_bands_are_where_they_should_be():
-    grid = rg.region_grid(bands_net(), -1.0, 1.0, resolution=40)
+    grid = ar.region_grid(bands_net(), -1.0, 1.0, resolution=40)
     band = np.digitize(grid.x, [-0.5, 0.0, 0.5])
     # every column is one region, and columns of the same band share it
     assert np.all(grid.labels == grid.labels[0][None, :])
@@ -141,7 +128,7 @@ def test_bands_are_where_they_should_be():
 
 def test_grid_pattern_matches_the_network():
     net = random_mlp([2, 4, 3, 2], seed=5)
-    grid = rg.region_grid(net, [-1.0, 0.0], [1.0, 2.0], resolution=30)
+    grid = ar.region_grid(net, [-1.0, 0.0], [1.0, 2.0], resolution=30)
     X = grid.designs
     assert X[:, 0].min() > -1.0 and X[:, 1].max() < 2.0
     i = 123
@@ -153,7 +140,7 @@ def test_grid_pattern_matches_the_network():
 
 def test_grid_minimum_and_objective():
     net = random_mlp([2, 4, 3], seed=2)
-    grid = rg.region_grid(net, -1.0, 1.0, resolution=50)
+    grid = ar.region_grid(net, -1.0, 1.0, resolution=50)
     t = np.array([0.1, -0.2, 0.3])
     obj = grid.objective(t)
     x, m = grid.minimum(t)
@@ -163,70 +150,20 @@ def test_grid_minimum_and_objective():
 
 def test_region_grid_rejects_bad_input():
     with pytest.raises(DimensionError):
-        rg.region_grid(abs_net(), -1.0, 1.0)
+        ar.region_grid(abs_net(), -1.0, 1.0)
     with pytest.raises(InputError):
-        rg.region_grid(sectors_net(), -1.0, 1.0, resolution=1)
+        ar.region_grid(sectors_net(), -1.0, 1.0, resolution=1)
 
 
-def test_two_d_figures_build():
-    net = random_mlp([2, 6, 6, 3], seed=0)
-    grid = rg.region_grid(net, -1.0, 1.0, resolution=40)
-    fig = rg.plot_regions_2d(grid)
-    assert isinstance(fig, go.Figure) and len(fig.data) == 2
-    assert str(grid.num_regions) in fig.layout.title.text
-    assert np.asarray(fig.data[0].z).shape == (40, 40)
-    assert len(rg.plot_regions_2d(grid, boundaries=False).data) == 1
-    t = net.forward([0.2, -0.3]) + 0.1
-    obj_fig = rg.plot_objective_2d(grid, t)
-    assert [d.type for d in obj_fig.data] == ["heatmap", "heatmap", "contour"]
-    n = len(obj_fig.data)
-    rg.add_designs(obj_fig, {"a": [0.2, -0.3], "b": np.array([0.0, 0.0])})
-    assert [d.name for d in obj_fig.data[n:]] == ["a", "b"]
-    assert len(rg.plot_objective_2d(grid, t, cap_quantile=None).data) == 3
-
-
-# -- bounds and the MILP ---------------------------------------------------------------------
-def test_stability_bars_count_every_neuron():
-    net = random_mlp([2, 8, 8, 3], seed=0)
-    bounds = {m: compute_bounds(net, -1.0, 1.0, method=m) for m in ("ibp", "lp")}
-    fig = rg.plot_stability(bounds)
-    assert [d.name for d in fig.data] == ["active", "inactive", "unstable"]
-    totals = np.sum([np.asarray(d.y) for d in fig.data], axis=0)
-    assert totals.tolist() == [8, 8, 8, 8]
-    unstable = np.asarray(fig.data[2].y)
-    assert (
-        unstable.tolist() == bounds["ibp"].unstable_per_layer() + bounds["lp"].unstable_per_layer()
-    )
-    assert len(rg.plot_stability(bounds["lp"]).data) == 3
-
-
-def test_neuron_bounds_contain_the_sampled_range():
-    net = random_mlp([2, 5, 4, 2], seed=1)
-    bounds = {m: compute_bounds(net, -1.0, 1.0, method=m) for m in ("ibp", "lp")}
-    X = np.random.default_rng(0).uniform(-1, 1, size=(2000, 2))
-    fig = rg.plot_neuron_bounds(bounds, net, X)
-    assert len(fig.data) == 3 and len(fig.data[0].x) == 9
-    sampled = fig.data[2]
-    s_lo, s_up = np.asarray(sampled.base), np.asarray(sampled.base) + np.asarray(sampled.y)
-    for bar in fig.data[:2]:
-        lo, up = np.asarray(bar.base), np.asarray(bar.base) + np.asarray(bar.y)
-        assert np.all(lo <= s_lo + 1e-9) and np.all(up >= s_up - 1e-9)
-    assert len(rg.plot_neuron_bounds(bounds["ibp"]).data) == 1
-
-
-def test_milp_names_and_matrix():
+# -- the MILP --------------------------------------------------------------------------------
+def test_milp_names():
     net = abs_net()
     bounds = compute_bounds(net, -1.0, 1.0, method="ibp")
     milp = build_milp(net, bounds, target=np.array([0.2]))
-    cols = rg.milp_column_names(milp)
-    rows = rg.milp_row_names(milp)
+    cols = ar.milp_column_names(milp)
+    rows = ar.milp_row_names(milp)
     assert len(cols) == milp.num_cols and len(set(cols)) == milp.num_cols
     assert len(rows) == milp.num_rows
     assert cols[milp.x_cols[0]] == "x[0]" and cols[milp.e_cols[0]] == "e[0]"
     assert sum(c.startswith("z[") for c in cols) == milp.num_binaries == 3
     assert {r.split("[")[0] for r in rows} >= {"relu_lower", "relu_upper", "relu_on", "output"}
-    fig = rg.plot_milp_matrix(milp)
-    z = np.asarray(fig.data[0].z, dtype=float)
-    assert z.shape == (milp.num_rows, milp.num_cols)
-    assert np.count_nonzero(np.isfinite(z)) == milp.A.nnz
-    assert all("∈{0,1}" in c for c, b in zip(fig.data[0].x, milp.integrality, strict=True) if b)
