@@ -10,7 +10,11 @@
     nsmlib robustness MODEL --design X --target T --eps E [--time-limit S] [--json]
     nsmlib surrogates [--json]
 
-Bad input exits with status 2 and one line on stderr; no traceback.
+Exit statuses: ``0`` the command ran (whatever the certificate: read ``status``), ``1`` the
+design constraints admit no design (``status: "infeasible"``), ``2`` bad input (one line on
+stderr, and with ``--json`` one object ``{"status": "error", "message": ...}`` on stdout, for
+argument errors too), ``3`` an internal error (a bug: the same one line and JSON object).
+Negative numbers may follow an option directly (``--target -0.1,0.2``).
 """
 
 from __future__ import annotations
@@ -21,16 +25,51 @@ import sys
 
 import numpy as np
 
-from nsmlib.errors import NsmlibError
+from nsmlib import validate
+from nsmlib.errors import InputError, NsmlibError
 
+EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 3
 EXIT_NOT_CERTIFIED = 0
+
+VALUE_OPTIONS = {
+    "--target", "--lower", "--upper", "--design", "--grid", "--sum", "--eps", "--time-limit",
+    "--threads", "--mip-gap", "--seed", "--select", "--t-max", "--jobs",
+}  # fmt: skip
+"""Options whose value may be a negative number or a comma list starting with one."""
+
+_JSON = {"wanted": False}
+
+
+def _fail(message: str, code: int = EXIT_BAD_INPUT, prefix: str = "error") -> int:
+    """The one failure contract: one line on stderr and, with ``--json``, one object."""
+    sys.stderr.write(f"nsmlib: {prefix}: {message}\n")
+    if _JSON["wanted"]:
+        print(json.dumps({"status": "error", "message": message}))
+    return code
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, no usage dump
-        sys.stderr.write(f"nsmlib: error: {message}\n")
-        raise SystemExit(EXIT_BAD_INPUT)
+    def error(self, message: str) -> None:  # one line, no usage dump, JSON when asked
+        raise SystemExit(_fail(message))
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--target -0.1,0.2`` as ``--target=-0.1,0.2``: argparse would take ``-0.1,0.2`` for
+    an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else None
+        if tok in VALUE_OPTIONS and nxt is not None and nxt.startswith("-") and nxt[1:2] != "-":
+            out.append(f"{tok}={nxt}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
 
 
 def _box(spec: str, what: str) -> np.ndarray:
@@ -40,18 +79,19 @@ def _box(spec: str, what: str) -> np.ndarray:
 
 
 def _resolve_model(spec: str):
-    from pathlib import Path
-
-    from nsmlib.errors import InputError
     from nsmlib.io import read_network
 
-    if Path(spec).suffix:
-        return read_network(spec)
-    from nsmlib import surrogates
+    return read_network(spec)  # a file, or a shipped surrogate's name
 
-    if spec in surrogates.names():
-        return surrogates.load(spec).network
-    raise InputError(f"model {spec!r} is neither a .onnx/.pt file nor a shipped surrogate")
+
+def _solver_options(args) -> dict:
+    """The numeric solver options, checked under their command-line names."""
+    threads, _ = validate.threads(args.threads, "--threads")
+    return {
+        "time_limit": validate.time_limit(args.time_limit, "--time-limit"),
+        "threads": args.threads if threads is None else int(args.threads),
+        "mip_gap": validate.gap(getattr(args, "mip_gap", 1e-4), "--mip-gap"),
+    }
 
 
 def _cmd_invert(args) -> int:
@@ -66,11 +106,8 @@ def _cmd_invert(args) -> int:
         raise DimensionError(
             f"target has {target.shape[-1]} entries but {args.model} has {net.output_size} outputs"
         )
-    if args.time_limit <= 0:
-        from nsmlib.errors import InputError
-
-        raise InputError("--time-limit must be positive")
-    constraints = _design_kwargs(args)
+    opts = _solver_options(args)
+    constraints = _design_kwargs(args, net.input_size)
     problem = InverseProblem(
         net,
         target,
@@ -80,9 +117,7 @@ def _cmd_invert(args) -> int:
         **constraints,
     )
     result = problem.solve(
-        time_limit=args.time_limit,
-        threads=args.threads,
-        mip_gap=args.mip_gap,
+        **opts,
         seed=args.seed,
         method=args.method or args.solver,
         hybrid=args.hybrid,
@@ -97,15 +132,19 @@ def _cmd_invert(args) -> int:
         print("x =", np.array2string(result.x, precision=6) if result.x is not None else None)
     if result.status == "infeasible":
         sys.stderr.write(f"nsmlib: {result.message}\n")
-    return 0 if result.status in ("optimal", "time_limit", "interrupted") else 1
+        return EXIT_INFEASIBLE
+    return 0
 
 
-def _design_kwargs(args) -> dict:
+def _design_kwargs(args, inputs: int) -> dict:
     out = {}
     if getattr(args, "select", None) is not None:
-        out["select"] = args.select
+        out["select"] = validate.select(args.select, inputs, "--select")
     if getattr(args, "grid", None) is not None:
-        out["grid"] = _box(args.grid, "grid")
+        steps = validate.grid_steps(np.ravel(_box(args.grid, "grid")), "--grid")
+        if not any(steps):
+            raise InputError("--grid needs at least 1 step (0 leaves every input continuous)")
+        out["grid"] = np.asarray(steps)
     if getattr(args, "sum", None) is not None:
         out["total"] = args.sum
     return out
@@ -115,20 +154,28 @@ def _cmd_bounds(args) -> int:
     import time
 
     from nsmlib.bounds import compute_bounds
-    from nsmlib.design import DesignSpace
+    from nsmlib.design import DesignSpace, InfeasibleDesignError
 
     net = _resolve_model(args.model)
     space = DesignSpace.create(
         net.input_size,
         _box(args.lower, "lower bound"),
         _box(args.upper, "upper bound"),
-        **_design_kwargs(args),
+        **_design_kwargs(args, net.input_size),
     )
-    space.check_feasible()
+    t_max = validate.positive(args.t_max, "--t-max")
+    jobs = validate.count(args.jobs, "--jobs")
+    try:
+        space.check_feasible()
+    except InfeasibleDesignError as exc:  # the same answer as invert gives
+        if args.json:
+            print(json.dumps({"status": "infeasible", "message": str(exc)}))
+        sys.stderr.write(f"nsmlib: {exc}\n")
+        return EXIT_INFEASIBLE
     lo, up = space.bound_box()
     opts = {}
     if args.method == "milp":
-        opts = {"space": space, "t_max": args.t_max, "jobs": args.jobs, "progress": not args.json}
+        opts = {"space": space, "t_max": t_max, "jobs": jobs, "progress": not args.json}
     t0 = time.perf_counter()
     b = compute_bounds(net, lo, up, args.method, **opts)
     seconds = time.perf_counter() - t0
@@ -158,15 +205,15 @@ def _cmd_robustness(args) -> int:
     from nsmlib.robustness import worst_case
 
     net = _resolve_model(args.model)
+    opts = _solver_options(args)
     r = worst_case(
         net,
         read_vector(args.design, "design"),
         read_vector(args.target, "target"),
-        args.eps,
+        validate.positive(args.eps, "--eps"),
         _box(args.lower, "lower bound"),
         _box(args.upper, "upper bound"),
-        time_limit=args.time_limit,
-        threads=args.threads,
+        **opts,
     )
     if args.json:
         print(json.dumps(r.to_dict()))
@@ -175,6 +222,8 @@ def _cmd_robustness(args) -> int:
             f"{r.status}: worst L1 deviation {r.objective:.6g} (bound {r.bound:.6g}, "
             f"gap {100 * r.gap:.3g} %), nominal {r.nominal:.6g}, {r.seconds:.2f} s"
         )
+        if r.message:
+            print(r.message)
     return 0
 
 
@@ -264,18 +313,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    _JSON["wanted"] = "--json" in argv
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(_join_negative_values([str(a) for a in argv]))
+    except SystemExit as exc:  # argparse's own exit (its --help: 0) or our error()
+        return int(exc.code or 0)
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
     try:
         return int(args.func(args))
     except NsmlibError as exc:
-        sys.stderr.write(f"nsmlib: error: {exc}\n")
-        if getattr(args, "json", False):
-            print(json.dumps({"status": "error", "message": str(exc)}))
-        return EXIT_BAD_INPUT
+        return _fail(str(exc))
     except KeyboardInterrupt:
         sys.stderr.write("nsmlib: interrupted\n")
         return 130
@@ -285,8 +336,7 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except Exception as exc:  # last resort: one line, never a traceback
-        sys.stderr.write(f"nsmlib: internal error: {exc.__class__.__name__}: {exc}\n")
-        return 1
+        return _fail(f"{exc.__class__.__name__}: {exc}", EXIT_INTERNAL, "internal error")
 
 
 if __name__ == "__main__":

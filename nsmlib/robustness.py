@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from nsmlib import validate
 from nsmlib.bounds import compute_bounds
 from nsmlib.bounds.base import check_box
 from nsmlib.design import check_targets
@@ -51,6 +52,8 @@ class RobustnessResult:
         No perturbation in the box exceeds this (the MILP's dual bound).
     nominal
         :math:`\\|F(\\hat x) - t\\|_1` of the design itself.
+    message
+        Notes on the options (threads capped at the cores, an ``eps`` that covers the box).
     """
 
     status: str
@@ -65,6 +68,7 @@ class RobustnessResult:
     eps: float
     binaries: int
     trace: list[TracePoint] = field(default_factory=list)
+    message: str = ""
 
     def to_dict(self) -> dict:
         def num(v):
@@ -82,6 +86,7 @@ class RobustnessResult:
             "eps": float(self.eps),
             "binaries": int(self.binaries),
             "trace": [p.as_dict() for p in self.trace],
+            "message": self.message,
         }
 
 
@@ -132,11 +137,19 @@ def worst_case(
         raise DimensionError(f"design has {x0.size} entries but the network takes {net.input_size}")
     if not np.all(np.isfinite(x0)):
         raise InputError("the design holds NaN or infinite values")
-    if not np.isfinite(eps) or eps < 0:
-        raise InputError(f"eps must be a non-negative number, got {eps}")
+    eps = validate.positive(eps, "eps")
+    time_limit = validate.time_limit(time_limit, "time limit")
+    threads, note = validate.threads(threads)
+    mip_gap = validate.gap(mip_gap)
     lo_box, up_box = check_box(net, lower, upper)
     if np.any(x0 < lo_box - 1e-9) or np.any(x0 > up_box + 1e-9):
         raise InputError("the design lies outside the design box")
+    if np.all(x0 - eps <= lo_box) and np.all(x0 + eps >= up_box):
+        covers = (
+            f"eps {eps:g} reaches past the design box on every side: "
+            "the worst case is over the whole box"
+        )
+        note = f"{note}; {covers}" if note else covers
     lo = np.maximum(lo_box, x0 - eps)
     up = np.minimum(up_box, x0 + eps)
     # the output bounds are the big-M constants of |y - t|: tighten them too
@@ -233,6 +246,7 @@ def worst_case(
         eps=float(eps),
         binaries=int(integ.sum()),
         trace=trace,
+        message=note,
     )
 
 

@@ -117,7 +117,7 @@ def _sigmoid_onnx(path):
         ("missing-model", "not found"),
         ("sigmoid", "unsupported layer Sigmoid at node 1"),
         ("bad-number", "neither a .npy/.csv/.json file"),
-        ("bad-limit", "--time-limit must be positive"),
+        ("bad-limit", "--time-limit must be a positive"),
     ],
 )
 def test_bad_input_one_line_no_traceback(model_files, tmp_path, case, expect):

@@ -30,12 +30,14 @@ def test_worst_case_dominates_dense_sampling_and_is_attained(seed, eps):
     assert r.objective >= r.nominal - 1e-12
 
 
-def test_clipped_to_box_and_eps_zero():
+def test_clipped_to_box_and_tiny_eps():
     net = random_mlp([2, 6, 2], seed=0)
     x0 = np.array([0.0, 1.0])
     t = net.forward(x0)
-    r = worst_case(net, x0, t, 0.0, time_limit=20, threads=1)
-    assert r.objective <= 1e-9 and r.bound <= 1e-6
+    r = worst_case(net, x0, t, 1e-9, time_limit=20, threads=1)
+    assert r.objective <= 1e-6 and r.bound <= 1e-6
+    with pytest.raises(InputError, match="eps must be a positive"):
+        worst_case(net, x0, t, 0.0)  # no perturbation is no question
     r = worst_case(net, x0, t, 0.3, time_limit=20, threads=1)
     assert r.worst_design[0] >= 0 and r.worst_design[1] <= 1
 

@@ -3,7 +3,8 @@
 The key hashes the network's weights and biases, the box, the design constraints, the method and
 its options (a time budget or ``t_max`` is part of the key: a longer budget may give tighter
 bounds).  Entries are ``.npz`` files in ``$NSMLIB_CACHE`` (default ``~/.cache/nsmlib/bounds``);
-delete the folder to clear it.  Set ``NSMLIB_CACHE=off`` to disable caching.
+delete the folder to clear it.
+Writes are atomic and a damaged entry is recomputed.  Set ``NSMLIB_CACHE=off`` to disable caching.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -52,8 +54,53 @@ def bounds_key(network, lower, upper, method: str, options: dict) -> str:
     return h.hexdigest()[:32]
 
 
+def _load(path: Path, method: str) -> NetworkBounds:
+    with np.load(path, allow_pickle=False) as data:
+        n = int(data["layers"])
+        b = NetworkBounds(
+            [data[f"lo{i}"] for i in range(n)],
+            [data[f"up{i}"] for i in range(n)],
+            data["input_lower"],
+            data["input_upper"],
+            method=method,
+            seconds=float(data["seconds"]),
+            info=json.loads(str(data["info"])),
+        )
+    b.info["cached"] = True
+    return b
+
+
+def _store(path: Path, b: NetworkBounds) -> None:
+    """Write ``b`` to a temporary file of its own in the same folder, then move it into place
+    with :func:`os.replace` (atomic on one file system): a reader sees the old entry, the new
+    one or none, never a half-written file, however many processes write the same key."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays = {f"lo{i}": v for i, v in enumerate(b.lower)}
+    arrays.update({f"up{i}": v for i, v in enumerate(b.upper)})
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=".tmp.npz", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(
+                fh,
+                layers=len(b.lower),
+                input_lower=b.input_lower,
+                input_upper=b.input_upper,
+                seconds=b.seconds,
+                info=json.dumps(b.info, default=str),
+                **arrays,
+            )
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
 def cached(fn, network, lower, upper, method: str, options: dict) -> NetworkBounds:
-    """``fn(network, lower, upper, **options)``, through the cache."""
+    """``fn(network, lower, upper, **options)``, through the cache.
+
+    An entry that cannot be read, for whatever reason (truncated, not a zip file, missing
+    arrays, wrong shapes), is deleted and recomputed: a damaged cache heals itself.
+    """
     folder = cache_dir()
     if folder is None:
         return fn(network, lower, upper, **options)
@@ -61,39 +108,23 @@ def cached(fn, network, lower, upper, method: str, options: dict) -> NetworkBoun
     path = folder / f"{method}-{key}.npz"
     if path.is_file():
         try:
-            data = np.load(path, allow_pickle=False)
-            n = int(data["layers"])
-            b = NetworkBounds(
-                [data[f"lo{i}"] for i in range(n)],
-                [data[f"up{i}"] for i in range(n)],
-                data["input_lower"],
-                data["input_upper"],
-                method=method,
-                seconds=float(data["seconds"]),
-                info=json.loads(str(data["info"])),
-            )
-            b.info["cached"] = True
-            return b
-        except (OSError, KeyError, ValueError):
-            pass  # a broken entry is recomputed
+            b = _load(path, method)
+            if len(b.lower) == len(network.layers) and all(
+                lo.shape == (layer.out_features,)
+                for lo, layer in zip(b.lower, network.layers, strict=True)
+            ):
+                return b
+        except Exception:  # any damage means: recompute
+            pass
+        try:
+            path.unlink()
+        except OSError:
+            pass
     b = fn(network, lower, upper, **options)
     if not b.info.get("complete", True):
         return b  # cut short by a budget: do not store
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        arrays = {f"lo{i}": v for i, v in enumerate(b.lower)}
-        arrays.update({f"up{i}": v for i, v in enumerate(b.upper)})
-        tmp = path.with_suffix(".tmp.npz")
-        np.savez(
-            tmp,
-            layers=len(b.lower),
-            input_lower=b.input_lower,
-            input_upper=b.input_upper,
-            seconds=b.seconds,
-            info=json.dumps(b.info, default=str),
-            **arrays,
-        )
-        os.replace(tmp, path)
+        _store(path, b)
     except OSError:
-        pass
+        pass  # a read-only or full disk only costs the cache
     return b

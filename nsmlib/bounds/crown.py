@@ -24,8 +24,9 @@ bounds).  Each layer's bounds are intersected with interval bounds (and with bou
 enclosing box) before the next layer uses them.
 
 All tensors carry a leading batch dimension ``B`` (one box per row).
-:func:`crown_bounds` is the bound method ``crown`` of :func:`nsmlib.bounds.compute_bounds` (one box);
-the branch-and-bound (:mod:`nsmlib.bab`) calls :func:`layer_bounds` on batches of boxes.
+:func:`crown_bounds` is the bound method ``crown`` of :func:`nsmlib.bounds.compute_bounds` (one
+box); the branch-and-bound (:mod:`nsmlib.bab`) calls :func:`layer_bounds` on batches of boxes and
+:mod:`nsmlib.bab.objective` bounds the objective with them.
 """
 
 from __future__ import annotations
@@ -139,15 +140,18 @@ class LayerBounds:
         One ``(B, m_k)`` tensor per layer bounded.
     n_relu
         How many of them are ReLU layers (the first ``n_relu``).
+    batch
+        ``B``, the number of boxes (also when no layer was bounded: an affine network).
     """
 
     lower: list[torch.Tensor]
     upper: list[torch.Tensor]
     n_relu: int
+    batch: int
 
     def unstable(self) -> torch.Tensor:
         """Number of unstable ReLUs per box, ``(B,)``."""
-        count = torch.zeros(self.lower[0].shape[0], dtype=torch.long)
+        count = torch.zeros(self.batch, dtype=torch.long)
         for lo, up in zip(self.lower[: self.n_relu], self.upper[: self.n_relu], strict=True):
             count += ((lo < 0) & (up > 0)).sum(-1)
         return count
@@ -215,7 +219,7 @@ def layer_bounds(
         ups.append(up)
         if k < n_layers - 1:
             relax.append(relaxation(lo, up))
-    return LayerBounds(lows, ups, n_layers - 1)
+    return LayerBounds(lows, ups, n_layers - 1, int(xl.shape[0]))
 
 
 def crown_bounds(network, lower, upper, **_) -> NetworkBounds:

@@ -23,6 +23,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from nsmlib import validate
 from nsmlib.bounds.base import NetworkBounds
 from nsmlib.bounds.interval import intersect_layer
 from nsmlib.bounds.lp import SAFETY, lp_bounds
@@ -97,6 +98,8 @@ def milp_bounds(
         Total seconds for the LP and MILP stages; past it, remaining neurons keep their bounds.
     """
     t0 = time.perf_counter()
+    t_max = validate.positive(t_max, "t_max")
+    jobs = validate.count(jobs, "jobs")
     base = lp_bounds(network, lower, upper, time_budget=time_budget)
     lows = [x.copy() for x in base.lower]
     ups = [x.copy() for x in base.upper]

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from nsmlib import validate
 from nsmlib.errors import DimensionError, InputError
 
 
@@ -86,22 +87,18 @@ class DesignSpace:
         lo, up = check_box(_N, lower, upper)
         g = None
         if grid is not None:
-            g = np.asarray(grid, dtype=np.float64).reshape(-1)
+            g = np.asarray(validate.grid_steps(np.ravel(grid)), dtype=int)
             if g.size == 1:
                 g = np.full(n, g[0])
             if g.size != n:
                 raise DimensionError(f"grid has {g.size} entries but the design has {n} inputs")
-            if np.any(g < 0) or np.any(g != np.round(g)):
-                raise InputError("grid steps must be non-negative integers (0 = continuous)")
-            g = g.astype(int)
             if not g.any():
                 g = None
-        if select is not None:
-            if int(select) != select or select < 0:
-                raise InputError(f"select must be a non-negative integer, got {select}")
-            select = int(select)
-        if total is not None and not np.isfinite(total):
-            raise InputError("the total must be a finite number")
+        select = validate.select(select, n)
+        if total is not None:
+            total = validate._number(total, "total")
+            if not np.isfinite(total):
+                raise InputError("the total must be a finite number")
 
         def mat(A, b, what):
             if A is None and b is None:

@@ -22,13 +22,23 @@ FILE_READERS = {
 
 
 def read_network(source, name: str | None = None) -> NetworkDefinition:
-    """Read a network from a path (``.onnx``, ``.pt``, ``.pth``, ``.ckpt``), a torch module,
+    """Read a network from a path (``.onnx``, ``.pt``, ``.pth``, ``.ckpt``), a shipped
+    surrogate's name (``"spectral-4ink"``, as ``nsmlib invert NAME`` takes it), a torch module,
     a state dict, an ``onnx.ModelProto`` or a :class:`NetworkDefinition` (returned as is)."""
     if isinstance(source, NetworkDefinition):
         return source
     if isinstance(source, (str, Path)):
         path = Path(source)
         reader = FILE_READERS.get(path.suffix.lower())
+        if reader is None and isinstance(source, str) and not path.suffix and not path.is_file():
+            from nsmlib import surrogates
+
+            if source in surrogates.names():
+                return surrogates.load(source).network
+            raise InputError(
+                f"{source!r} is neither a model file ({', '.join(sorted(FILE_READERS))}) nor a "
+                f"shipped surrogate ({', '.join(surrogates.names())})"
+            )
         if reader is None:
             raise InputError(
                 f"cannot read {path.name}: expected one of {', '.join(sorted(FILE_READERS))}"

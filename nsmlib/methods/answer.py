@@ -49,6 +49,9 @@ def answer(
     if xs is not None and not problem.multi:
         xs, prediction = np.atleast_2d(xs)[0], prediction[0]
     fields.setdefault("timings", clock.timings)
+    note = clock.options.note
+    if note and note not in message:
+        message = f"{message}; {note}" if message else note
     return InversionResult(
         status=status,
         x=xs,

@@ -68,11 +68,22 @@ def grid_values(space) -> list[np.ndarray]:
 
 
 def grid_size(space) -> int | None:
-    """Number of grid points, or ``None`` if some input is continuous."""
-    try:
-        return int(np.prod([v.size for v in grid_values(space)], dtype=float))
-    except InputError:
-        return None
+    """Number of grid points, or ``None`` if some input is continuous (nothing is allocated:
+    a grid too large to enumerate is counted, not listed)."""
+    size = 1
+    for i in range(space.n):
+        if i in space.fixed:
+            continue
+        if space.grid is None or space.grid[i] == 0:
+            return None
+        size *= int(space.grid[i]) + 1 + (space.select is not None and not _zero_on_grid(space, i))
+    return size
+
+
+def _zero_on_grid(space, i: int) -> bool:
+    lo, step = space.lower[i], space.steps[i]
+    k = round(-lo / step)
+    return 0 <= k <= space.grid[i] and abs(lo + k * step) <= 1e-12 * max(1.0, abs(lo))
 
 
 def enumerate_grid(network, targets, space, batch: int = 65536):

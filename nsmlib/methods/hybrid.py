@@ -4,10 +4,10 @@ The neural adjoint (:mod:`nsmlib.baselines.adjoint`) runs in a **separate proces
 HiGHS solve of the same problem (HiGHS holds Python's interpreter lock while it runs, so a
 thread would starve; a process gets the second core).  It descends round after round from fresh
 random starts; whenever the best design of a target improves it is polished exactly on its
-linear piece and the pieces next to it (:func:`nsmlib.heuristics.polish.polish`: the neural adjoint alone
-stops at residuals of 1e-6 to 1e-3 on reachable targets, polishing reaches the piece's exact
-optimum), repaired onto the design constraints (:func:`nsmlib.heuristics.start.repair_designs`), and sent
-to the solver process.
+linear piece and the pieces next to it (:func:`nsmlib.heuristics.polish.polish`: the neural
+adjoint alone stops at residuals of 1e-6 to 1e-3 on reachable targets, polishing reaches the
+piece's exact optimum), repaired onto the design constraints
+(:func:`nsmlib.heuristics.start.repair_designs`), and sent to the solver process.
 
 There, HiGHS asks for user solutions through its ``kCallbackMipUserSolution`` callback; every
 design that beats the MILP's incumbent is handed over with ``setSolution`` during the solve,
@@ -83,8 +83,8 @@ def _worker(network, targets, space, options, send, stop) -> None:
 
 
 def _child_main() -> None:
-    """Entry of ``python -m nsmlib.methods.hybrid FD``: the problem arrives pickled on stdin, designs
-    leave as length-prefixed pickles on file descriptor ``FD``; closing stdin stops it."""
+    """Entry of ``python -m nsmlib.methods.hybrid FD``: the problem arrives pickled on stdin,
+    designs leave as length-prefixed pickles on file descriptor ``FD``; closing stdin stops it."""
     fd = int(sys.argv[1])
     spec = pickle.load(sys.stdin.buffer)
     stop = threading.Event()

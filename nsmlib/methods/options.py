@@ -8,7 +8,6 @@ others (the ``auto`` portfolio) hands them one clock and one trace.
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from collections.abc import Callable
@@ -16,13 +15,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from nsmlib import validate
 from nsmlib.errors import InputError
 from nsmlib.result import ABS_GAP, TracePoint
 
 
 @dataclass
 class SolveOptions:
-    """Options of :meth:`nsmlib.InverseProblem.solve` (see there for each one)."""
+    """Options of :meth:`nsmlib.InverseProblem.solve` (see there for each one), validated by
+    :mod:`nsmlib.validate` (``note`` says what was adjusted, e.g. threads capped at the cores).
+    """
 
     time_limit: float = 60.0
     threads: int | None = None
@@ -38,15 +40,13 @@ class SolveOptions:
     stop: threading.Event | None = None
     log: bool = False
     hybrid: bool | dict = False
+    note: str = field(default="", init=False)
 
     def __post_init__(self) -> None:
-        try:
-            limit = float(self.time_limit)
-        except (TypeError, ValueError):
-            raise InputError(f"time limit must be a number, got {self.time_limit!r}") from None
-        if not math.isfinite(limit) or limit <= 0:
-            raise InputError(f"time limit must be positive and finite, got {self.time_limit!r}")
-        self.time_limit = limit
+        self.time_limit = validate.time_limit(self.time_limit, "time limit")
+        self.threads, self.note = validate.threads(self.threads)
+        self.mip_gap = validate.gap(self.mip_gap)
+        self.abs_gap = validate.non_negative(self.abs_gap, "abs_gap")
         if self.path not in ("auto", "matrix", "pyomo"):
             raise InputError(f"unknown path {self.path!r}; use 'auto', 'matrix' or 'pyomo'")
 

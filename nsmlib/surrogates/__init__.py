@@ -89,7 +89,7 @@ def load(name: str) -> Surrogate:
     meta_path = DATA / f"{name}.json"
     if not meta_path.is_file():
         raise InputError(f"no shipped surrogate {name!r}; choose one of {names()}")
-    from nsmlib.io import read_state_dict
+    from nsmlib.io.state_dict import read_state_dict
 
     meta = json.loads(meta_path.read_text())
     net = read_state_dict(DATA / f"{name}.pt", name=name)

@@ -2,9 +2,9 @@
 
 For each recipe the script samples the recipe's simulator (:mod:`nsmlib.physics`), trains the
 architecture once per training variant (plain, L1 sparsity, ReLU stability, pruning; see
-:mod:`nsmlib.surrogates.training`), and measures every variant: validation RMSE against the simulator,
-unstable ReLUs under interval and LP bounds, and how fast it inverts (seeded targets of its
-domain, a short time limit each).  It ships the variant that inverts fastest among those whose
+:mod:`nsmlib.surrogates.training`), and measures every variant: validation RMSE against the
+simulator, unstable ReLUs under interval and LP bounds, and how fast it inverts (seeded targets of
+its domain, a short time limit each).  It ships the variant that inverts fastest among those whose
 validation RMSE stays within ``1.25 x`` the plain fit's (most targets certified, then fewest
 binaries, then smallest gap: a deterministic order, so a rebuild ships the same variant), and
 records the whole comparison in the surrogate's metadata and in ``nsmlib/surrogates/REPORT.md``.

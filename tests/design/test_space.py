@@ -94,7 +94,7 @@ def test_fixed_total_and_linear_constraints_hold_and_match_the_pyomo_form():
     "constraints, words",
     [
         ({"total": 5.0}, "sum 5 is out of reach"),
-        ({"total": 0.9, "select": 0}, "sum 0.9 is out of reach"),
+        ({"total": 1.5, "select": 1}, "sum 1.5 is out of reach"),
         ({"grid": 2, "total": 0.25}, "the grid"),
         ({"A_ub": [[1, 1, 1]], "b_ub": [-1.0]}, "A_ub"),
         ({"select": 1, "fixed": {0: 0.5, 1: 0.5}}, "select 1 conflicts"),
