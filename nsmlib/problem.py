@@ -258,8 +258,8 @@ class InverseProblem:
         stop
             Set this event to stop the solve; the best design so far is returned.
         hybrid
-            Run the neural adjoint beside the MILP (:mod:`nsmlib.methods.hybrid`) and hand every design
-            of it that beats the incumbent to HiGHS during the solve; a dict sets its options
+            Run the neural adjoint beside the MILP (:mod:`nsmlib.methods.hybrid`) and hand every
+            design of it that beats the incumbent to HiGHS during the solve; a dict sets its options
             (``starts``, ``init``, ``lr``, ``max_iter``, ``rounds``, ``polish``).  Matrix path
             only; the trace marks injected incumbents with source ``adjoint``.
         """

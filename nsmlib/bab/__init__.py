@@ -7,7 +7,7 @@ A *node* is a sub-box :math:`[l, u] \subseteq \mathcal X`.
 **Lower bound of a node.**
 
 1. Pre-activation bounds :math:`\underline z^k \le z^k(x) \le \overline z^k` of every layer, by
-   backward linear relaxation (CROWN, :mod:`nsmlib.bounds.crown`, :mod:`nsmlib.bab.objective`): each unstable ReLU
+   backward linear relaxation (CROWN, :mod:`nsmlib.bounds.crown`): each unstable ReLU
    (:math:`\underline z < 0 < \overline z`) is replaced by
    :math:`\alpha z \le \max(z, 0) \le \tfrac{\overline z}{\overline z - \underline z}
    (z - \underline z)`, :math:`\alpha = [\overline z > -\underline z]`, back-substituted to the

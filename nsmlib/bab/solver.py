@@ -162,8 +162,8 @@ def branch_and_bound(
         torch threads during the search.
     inject
         Asked between batches for designs ``(k, n)`` found elsewhere (the neural adjoint of
-        :mod:`nsmlib.methods.hybrid`), or ``None``; each that improves a target's incumbent is taken,
-        and the trace records it with source ``adjoint``.
+        :mod:`nsmlib.methods.hybrid`), or ``None``; each that improves a target's incumbent is
+        taken, and the trace records it with source ``adjoint``.
     """
     t0 = time.perf_counter()
     deadline = t0 + float(time_limit)

@@ -23,8 +23,9 @@ starts can be given too.
 Several targets are handled in one batch (``targets`` of shape ``(k, K)``: ``k x starts``
 rows through the network at once), each its own independent problem.  On grids the best design
 is rounded to the grid and re-evaluated; under selection and fixed inputs it is repaired
-(:func:`nsmlib.heuristics.start.repair_designs`).  The baseline :func:`nsmlib.baselines.adjoint.neural_adjoint` wraps it into results, and
-the hybrid (:mod:`nsmlib.methods.hybrid`) runs it round after round beside the solver.
+(:func:`nsmlib.heuristics.start.repair_designs`).  The baseline
+:func:`nsmlib.baselines.adjoint.neural_adjoint` wraps it into results, and the hybrid
+(:mod:`nsmlib.methods.hybrid`) runs it round after round beside the solver.
 """
 
 from __future__ import annotations
