@@ -12,6 +12,7 @@ from nsmlib.io import read_network
 from nsmlib.network import AffineLayer, NetworkDefinition, mlp, random_mlp
 from nsmlib.problem import InverseProblem, invert
 from nsmlib.result import InversionResult, TracePoint
+from nsmlib.scaleout.batch import invert_many
 
 __version__ = "0.1.0"
 
@@ -29,6 +30,7 @@ __all__ = [
     "UnsupportedLayerError",
     "compute_bounds",
     "invert",
+    "invert_many",
     "mlp",
     "random_mlp",
     "read_network",

@@ -6,8 +6,10 @@
                   [--time-limit S] [--threads N] [--mip-gap G] [--select D] [--grid K]
                   [--sum S] [--method auto|milp|enumeration] [--json]
     nsmlib bounds MODEL [--method ibp|lp|milp] [--select D] [--grid K] [--sum S]
-                  [--t-max S] [--jobs N] [--json]
+                  [--t-max S] [--workers N | --scheduler ADDR] [--json]
     nsmlib robustness MODEL --design X --target T --eps E [--time-limit S] [--json]
+    nsmlib batch MODEL --targets FILE --out RESULTS.jsonl [--workers N | --scheduler ADDR]
+                 [every option of invert]
     nsmlib surrogates [--json]
 
 Exit statuses: ``0`` the command ran (whatever the certificate: read ``status``), ``1`` the
@@ -26,7 +28,7 @@ import sys
 import numpy as np
 
 from nsmlib import validate
-from nsmlib.errors import InputError, NsmlibError
+from nsmlib.errors import DimensionError, InputError, NsmlibError
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
@@ -35,7 +37,7 @@ EXIT_NOT_CERTIFIED = 0
 
 VALUE_OPTIONS = {
     "--target", "--lower", "--upper", "--design", "--grid", "--sum", "--eps", "--time-limit",
-    "--threads", "--mip-gap", "--seed", "--select", "--t-max", "--jobs",
+    "--threads", "--mip-gap", "--seed", "--select", "--t-max", "--jobs", "--workers",
 }  # fmt: skip
 """Options whose value may be a negative number or a comma list starting with one."""
 
@@ -101,8 +103,6 @@ def _cmd_invert(args) -> int:
     net = _resolve_model(args.model)
     target = read_vector(args.target, "target", matrix=True)
     if target.shape[-1] != net.output_size:
-        from nsmlib.errors import DimensionError
-
         raise DimensionError(
             f"target has {target.shape[-1]} entries but {args.model} has {net.output_size} outputs"
         )
@@ -164,7 +164,8 @@ def _cmd_bounds(args) -> int:
         **_design_kwargs(args, net.input_size),
     )
     t_max = validate.positive(args.t_max, "--t-max")
-    jobs = validate.count(args.jobs, "--jobs")
+    if args.workers is not None:
+        validate.count(args.workers, "--workers")
     try:
         space.check_feasible()
     except InfeasibleDesignError as exc:  # the same answer as invert gives
@@ -174,10 +175,17 @@ def _cmd_bounds(args) -> int:
         return EXIT_INFEASIBLE
     lo, up = space.bound_box()
     opts = {}
-    if args.method == "milp":
-        opts = {"space": space, "t_max": t_max, "jobs": jobs, "progress": not args.json}
     t0 = time.perf_counter()
-    b = compute_bounds(net, lo, up, args.method, **opts)
+    if args.method == "milp" and (args.workers not in (None, 1) or args.scheduler):
+        from nsmlib.scaleout import client_for
+
+        with client_for(workers=args.workers, scheduler=args.scheduler) as client:
+            opts = {"space": space, "t_max": t_max, "progress": not args.json, "client": client}
+            b = compute_bounds(net, lo, up, args.method, **opts)
+    else:
+        if args.method == "milp":
+            opts = {"space": space, "t_max": t_max, "progress": not args.json}
+        b = compute_bounds(net, lo, up, args.method, **opts)
     seconds = time.perf_counter() - t0
     widths = b.total_width()
     layers = [{"layer": i, **c, "width": float(widths[i])} for i, c in enumerate(b.counts())]
@@ -197,6 +205,44 @@ def _cmd_bounds(args) -> int:
                 f"{r['unstable']} unstable, total width {r['width']:.4g}"
             )
         print(f"{b.num_unstable} unstable in {seconds:.2f} s ({args.method})")
+    return 0
+
+
+def _cmd_batch(args) -> int:
+    from nsmlib.io.vectors import read_vector
+    from nsmlib.scaleout import client_for, dashboard_link, run_batch
+
+    net = _resolve_model(args.model)
+    targets = np.atleast_2d(read_vector(args.targets, "targets", matrix=True))
+    if targets.shape[1] != net.output_size:
+        raise DimensionError(
+            f"targets have {targets.shape[1]} entries per row but {args.model} has "
+            f"{net.output_size} outputs"
+        )
+    opts = _solver_options(args)
+    constraints = _design_kwargs(args, net.input_size)
+    if args.workers is not None:
+        validate.count(args.workers, "--workers")
+    from nsmlib.design import DesignSpace
+
+    lower, upper = _box(args.lower, "lower bound"), _box(args.upper, "upper bound")
+    DesignSpace.create(net.input_size, lower, upper, **constraints)  # bad input: before work
+    with client_for(workers=args.workers, scheduler=args.scheduler) as client:
+        link = dashboard_link(client)
+        if link:
+            sys.stderr.write(f"nsmlib: Dask dashboard at {link}\n")
+        written, skipped = run_batch(
+            net, targets, args.out, lower, upper, client=client, progress=not args.json,
+            bounds=args.bounds, seed=args.seed, method=args.method or args.solver,
+            hybrid=args.hybrid, start=None if args.start == "none" else "gradient",
+            **opts, **constraints,
+        )  # fmt: skip
+    summary = {"status": "done", "rows": len(targets), "written": written, "skipped": skipped}
+    summary["out"] = str(args.out)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{written} targets solved, {skipped} already in {args.out}")
     return 0
 
 
@@ -240,47 +286,68 @@ def _cmd_surrogates(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="nsmlib", description="Mixed-integer neural inverse design.")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser)
-    inv = sub.add_parser("invert", help="certified inverse design of a ReLU surrogate")
-    inv.add_argument("model", help=".onnx or .pt file, or a shipped surrogate's name")
-    inv.add_argument("--target", required=True, help=".npy/.csv/.json file or comma list")
-    inv.add_argument("--lower", default="0", help="number or comma list per input (default 0)")
-    inv.add_argument("--upper", default="1", help="number or comma list per input (default 1)")
-    inv.add_argument("--bounds", default="auto", choices=["auto", "ibp", "lp", "milp"])
-    inv.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
-    inv.add_argument("--threads", type=int, default=None)
-    inv.add_argument("--mip-gap", type=float, default=1e-4)
-    inv.add_argument("--seed", type=int, default=0)
-    inv.add_argument("--select", type=int, default=None, help="at most D inputs non-zero")
-    inv.add_argument(
+def _add_invert_options(p: argparse.ArgumentParser) -> None:
+    """The options that ``invert`` and ``batch`` share (box, bounds, solver, constraints)."""
+    p.add_argument("model", help=".onnx or .pt file, or a shipped surrogate's name")
+    p.add_argument("--lower", default="0", help="number or comma list per input (default 0)")
+    p.add_argument("--upper", default="1", help="number or comma list per input (default 1)")
+    p.add_argument("--bounds", default="auto", choices=["auto", "ibp", "lp", "milp"])
+    p.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
+    p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--mip-gap", type=float, default=1e-4)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--select", type=int, default=None, help="at most D inputs non-zero")
+    p.add_argument(
         "--grid", default=None, help="steps K (or a comma list): x = lower + j (upper-lower)/K"
     )
-    inv.add_argument("--sum", type=float, default=None, help="the inputs must sum to S")
-    inv.add_argument(
+    p.add_argument("--sum", type=float, default=None, help="the inputs must sum to S")
+    p.add_argument(
         "--solver",
         default="auto",
         choices=["auto", "milp", "bab"],
         help="milp: HiGHS on the big-M MILP; bab: nsmlib's branch-and-bound; auto: by size",
     )
-    inv.add_argument(
+    p.add_argument(
         "--method",
         default=None,
         choices=["auto", "milp", "bab", "enumeration"],
         help="as --solver, plus enumeration of every grid point (overrides --solver)",
     )
-    inv.add_argument(
+    p.add_argument(
         "--start",
         default="gradient",
         choices=["gradient", "none"],
         help="starting design: a polished gradient search (default) or none",
     )
-    inv.add_argument(
+    p.add_argument(
         "--hybrid",
         action="store_true",
         help="run the neural adjoint beside the MILP, handing its designs to HiGHS",
     )
+
+
+def _add_cluster_options(p: argparse.ArgumentParser, jobs_alias: bool = False) -> None:
+    flags = ["--workers", "--jobs"] if jobs_alias else ["--workers"]
+    p.add_argument(
+        *flags,
+        dest="workers",
+        type=int,
+        default=None,
+        help="Dask workers of a local cluster (default: the cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        help="address of a running Dask scheduler (default: $DASK_SCHEDULER_ADDRESS)",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="nsmlib", description="Mixed-integer neural inverse design.")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    inv = sub.add_parser("invert", help="certified inverse design of a ReLU surrogate")
+    _add_invert_options(inv)
+    inv.add_argument("--target", required=True, help=".npy/.csv/.json file or comma list")
     inv.add_argument("--json", action="store_true", help="print one JSON object")
     inv.set_defaults(func=_cmd_invert)
     bnd = sub.add_parser("bounds", help="pre-activation bounds and stable/unstable ReLUs")
@@ -292,7 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     bnd.add_argument("--grid", default=None)
     bnd.add_argument("--sum", type=float, default=None)
     bnd.add_argument("--t-max", type=float, default=2.0, help="seconds per MILP (milp)")
-    bnd.add_argument("--jobs", type=int, default=1, help="worker processes (milp)")
+    _add_cluster_options(bnd, jobs_alias=True)
     bnd.add_argument("--json", action="store_true")
     bnd.set_defaults(func=_cmd_bounds)
     rob = sub.add_parser("robustness", help="certified worst case under perturbation")
@@ -306,6 +373,13 @@ def build_parser() -> argparse.ArgumentParser:
     rob.add_argument("--threads", type=int, default=None)
     rob.add_argument("--json", action="store_true")
     rob.set_defaults(func=_cmd_robustness)
+    bat = sub.add_parser("batch", help="many independent targets, on Dask, resumable")
+    _add_invert_options(bat)
+    bat.add_argument("--targets", required=True, help=".npy/.csv/.json matrix, one target a row")
+    bat.add_argument("--out", required=True, help="JSON-lines results file (appended, resumed)")
+    _add_cluster_options(bat)
+    bat.add_argument("--json", action="store_true", help="print a JSON summary at the end")
+    bat.set_defaults(func=_cmd_batch)
     sur = sub.add_parser("surrogates", help="list the shipped surrogates")
     sur.add_argument("--json", action="store_true")
     sur.set_defaults(func=_cmd_surrogates)

@@ -250,24 +250,33 @@ def worst_case(
     )
 
 
-def rank_designs(network, designs, target, eps, lower=0.0, upper=1.0, **options) -> list[dict]:
+def _worst_case_row(item, network, target, eps, lower, upper, options) -> dict:
+    i, x = item
+    r = worst_case(network, x, target, eps, lower, upper, **options)
+    return {
+        "index": i,
+        "objective": r.nominal,
+        "worst": r.objective,
+        "bound": r.bound,
+        "gap": r.gap,
+        "status": r.status,
+        "result": r,
+    }
+
+
+def rank_designs(
+    network, designs, target, eps, lower=0.0, upper=1.0, client=None, **options
+) -> list[dict]:
     """Certified worst cases of several candidate designs, most robust first.
 
     Returns one row per design: ``index``, ``objective`` (nominal L1 error), ``worst`` (certified
-    worst case), ``bound``, ``gap``, ``status``.
+    worst case), ``bound``, ``gap``, ``status``.  With a Dask ``client`` each design is one task
+    on its workers (:func:`nsmlib.scaleout.run_tasks`).
     """
-    rows = []
-    for i, x in enumerate(np.atleast_2d(designs)):
-        r = worst_case(network, x, target, eps, lower, upper, **options)
-        rows.append(
-            {
-                "index": i,
-                "objective": r.nominal,
-                "worst": r.objective,
-                "bound": r.bound,
-                "gap": r.gap,
-                "status": r.status,
-                "result": r,
-            }
-        )
-    return sorted(rows, key=lambda row: (row["bound"], row["worst"]))
+    from nsmlib.scaleout.client import run_tasks
+
+    net = read_network(network)
+    items = list(enumerate(np.atleast_2d(np.asarray(designs, dtype=np.float64))))
+    shared = dict(network=net, target=target, eps=eps, lower=lower, upper=upper, options=options)
+    rows = [row for _, row in run_tasks(_worst_case_row, items, client, shared)]
+    return sorted(rows, key=lambda row: (row["bound"], row["worst"], row["index"]))

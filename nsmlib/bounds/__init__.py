@@ -65,7 +65,7 @@ def compute_bounds(
     cache
         Reuse (and store) results of the costly methods from the on-disk cache.
     options
-        Passed to the method (``time_budget``, ``space``, ``t_max``, ``jobs``, ``progress``).
+        Passed to the method (``time_budget``, ``space``, ``t_max``, ``client``, ``progress``).
     """
     fn = BOUND_METHODS.get(method)
     if fn is None:

@@ -13,13 +13,14 @@ designs, while its dual bound is below it, so the interval stays sound at any ti
 design constraints (selection, grids, sums) are part of every solve, which is what makes these
 bounds much tighter than the box alone would allow.
 
-Neurons of one layer are independent: with ``jobs > 1`` they are solved in worker processes.
+Neurons of one layer are independent: with a Dask ``client`` they are solved as one task each on
+its workers (:func:`nsmlib.scaleout.run_tasks`), layer by layer; the bounds are the serial run's,
+exactly.
 """
 
 from __future__ import annotations
 
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -27,6 +28,8 @@ from nsmlib import validate
 from nsmlib.bounds.base import NetworkBounds
 from nsmlib.bounds.interval import intersect_layer
 from nsmlib.bounds.lp import SAFETY, lp_bounds
+from nsmlib.errors import InputError
+from nsmlib.scaleout.client import run_tasks
 
 
 def _tighten_layer_milp(network, bounds, space, layer):
@@ -57,11 +60,11 @@ def _tighten_layer_milp(network, bounds, space, layer):
     return (A, rl, ru, col_lo, col_up, integ), M, c
 
 
-def _solve_neuron(args) -> tuple[int, float, float, bool]:
+def _solve_neuron(task, model, t_max) -> tuple[int, float, float, bool]:
     """Dual bounds of min and max of one pre-activation: ``(j, lower, upper, both_optimal)``."""
     from nsmlib.solvers.highs import solve_highs
 
-    j, model, row, const, t_max = args
+    j, row, const = task
     A, rl, ru, cl, cu, integ = model
     cost = np.zeros(len(cl))
     cost[row[0]] = row[1]
@@ -78,10 +81,10 @@ def milp_bounds(
     upper,
     space=None,
     t_max: float = 2.0,
-    jobs: int = 1,
+    client=None,
     time_budget: float | None = None,
     progress: bool = False,
-    **_,
+    **unknown,
 ) -> NetworkBounds:
     """Interval -> LP -> MILP tightening; MILP only for neurons still unstable.
 
@@ -92,20 +95,21 @@ def milp_bounds(
         :meth:`~nsmlib.design.DesignSpace.bound_box` should equal ``[lower, upper]``).
     t_max
         Seconds per MILP (each of the min and the max).
-    jobs
-        Worker processes for the neurons of a layer.
+    client
+        A :class:`distributed.Client`: the neurons of a layer become one task each on its
+        workers (``None``: solved here, one after the other).
     time_budget
         Total seconds for the LP and MILP stages; past it, remaining neurons keep their bounds.
     """
     t0 = time.perf_counter()
     t_max = validate.positive(t_max, "t_max")
-    jobs = validate.count(jobs, "jobs")
+    if "jobs" in unknown:
+        raise InputError("milp bounds take client= (a distributed.Client) instead of jobs=")
     base = lp_bounds(network, lower, upper, time_budget=time_budget)
     lows = [x.copy() for x in base.lower]
     ups = [x.copy() for x in base.upper]
     solved = optimal = 0
     complete = base.info.get("complete", True)
-    pool = ProcessPoolExecutor(max_workers=jobs) if jobs and jobs > 1 else None
     bar = None
     try:
         for l in range(1, len(network.layers) - 1):
@@ -121,13 +125,13 @@ def milp_bounds(
             tasks = []
             for j in uns:
                 row = M.getrow(j)
-                tasks.append((int(j), model, (row.indices, row.data), float(c[j]), t_max))
+                tasks.append((int(j), (row.indices, row.data), float(c[j])))
             if progress:
                 from tqdm.auto import tqdm
 
                 bar = tqdm(total=len(tasks), desc=f"MILP bounds, layer {l}", leave=False)
-            results = pool.map(_solve_neuron, tasks) if pool else map(_solve_neuron, tasks)
-            for j, lo_new, up_new, opt in results:
+            shared = {"model": model, "t_max": t_max}
+            for _, (j, lo_new, up_new, opt) in run_tasks(_solve_neuron, tasks, client, shared):
                 solved += 1
                 optimal += int(opt)
                 if np.isfinite(lo_new):
@@ -140,8 +144,8 @@ def milp_bounds(
                 bar.close()
                 bar = None
     finally:
-        if pool is not None:
-            pool.shutdown()
+        if bar is not None:
+            bar.close()
     for l in range(1, len(network.layers)):
         intersect_layer(network, lows, ups, l)
     info = dict(base.info)

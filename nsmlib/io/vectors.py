@@ -10,6 +10,17 @@ import numpy as np
 from nsmlib.errors import InputError
 
 
+def _same_lengths(rows, what: str, name: str) -> None:
+    """Refuse ragged rows by name, before numpy reports an inhomogeneous shape."""
+    if isinstance(rows, list) and rows and all(isinstance(r, list) for r in rows):
+        lengths = sorted({len(r) for r in rows})
+        if len(lengths) > 1:
+            raise InputError(
+                f"{what} file {name} has ragged rows: {lengths[0]} to {lengths[-1]} entries; "
+                "every row needs the same length"
+            )
+
+
 def read_vector(spec: str, what: str = "vector", matrix: bool = False) -> np.ndarray:
     """A 1-D float array from a file path or a comma-separated list of numbers; with
     ``matrix``, a 2-D array (one row per line of a ``.csv``, rows of ``.npy``/``.json``) is kept
@@ -29,16 +40,16 @@ def read_vector(spec: str, what: str = "vector", matrix: bool = False) -> np.nda
                         if key in data:
                             data = data[key]
                             break
+                _same_lengths(data, what, path.name)
                 arr = np.asarray(data, dtype=np.float64)
             else:
                 text = path.read_text()
                 rows = [
                     r for r in text.splitlines() if r.strip() and not r.lstrip().startswith("#")
                 ]
-                arr = np.asarray(
-                    [[float(v) for v in r.replace(",", " ").split()] for r in rows],
-                    dtype=np.float64,
-                )
+                table = [[float(v) for v in r.replace(",", " ").split()] for r in rows]
+                _same_lengths(table, what, path.name)
+                arr = np.asarray(table, dtype=np.float64)
         except (ValueError, TypeError, json.JSONDecodeError) as exc:
             raise InputError(f"{what} file {path.name} holds no numeric vector ({exc})") from None
     elif matrix and ";" in spec:

@@ -58,12 +58,10 @@ radius).  Peurifoy's data are :math:`Q_\mathrm{sca}` (normalised by :math:`\pi r
 :func:`cross_section` with ``normalised=True`` returns that instead.
 
 Cost: about 7-12 ms per design on one core (``scattnlay`` runs once per wavelength, 201 times);
-20 000 training designs take three to four minutes, or less with :func:`simulate`'s ``jobs``.
+20 000 training designs take three to four minutes, or less with :func:`simulate`'s ``client``.
 """
 
 from __future__ import annotations
-
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -228,7 +226,7 @@ def _simulate_serial(x: np.ndarray) -> np.ndarray:
     return out
 
 
-def simulate(x: np.ndarray, jobs: int | None = 1) -> np.ndarray:
+def simulate(x: np.ndarray, client=None) -> np.ndarray:
     """Cross-section spectra of designs, in units of 1e5 nm^2.
 
     Parameters
@@ -236,8 +234,9 @@ def simulate(x: np.ndarray, jobs: int | None = 1) -> np.ndarray:
     x
         ``(m, 4)`` (or ``(4,)``) layer thicknesses in nm, core first, each in [0, 70] (values
         outside the box are simulated too, negatives are refused).
-    jobs
-        Worker processes; 1 runs here, ``None`` or a value below 1 uses every CPU.
+    client
+        A :class:`distributed.Client`: chunks of designs become tasks on its workers
+        (``None``: simulated here).
 
     Returns
     -------
@@ -246,16 +245,15 @@ def simulate(x: np.ndarray, jobs: int | None = 1) -> np.ndarray:
         :data:`UNIT_NM2`.
     """
     x = nonnegative_designs(x, N_LAYERS, "layer thicknesses")
-    if jobs is None or jobs < 1:
-        import os
-
-        jobs = os.cpu_count() or 1
-    jobs = min(jobs, len(x))
-    if jobs <= 1:
+    if client is None or len(x) < 2:
         return _simulate_serial(x)
-    chunks = np.array_split(x, 4 * jobs)
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        parts = list(pool.map(_simulate_serial, chunks))
+    from nsmlib.scaleout.client import run_tasks
+
+    workers = max(1, len(client.scheduler_info().get("workers", {})))
+    chunks = np.array_split(x, min(len(x), 4 * workers))
+    parts: list = [None] * len(chunks)
+    for i, part in run_tasks(_simulate_serial, chunks, client):
+        parts[i] = part
     return np.concatenate(parts, axis=0)
 
 

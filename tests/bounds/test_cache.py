@@ -78,7 +78,10 @@ def test_concurrent_writers_of_one_key_never_damage_it(cache):
     script = WORKER.format(sizes=NET[0], seed=NET[1], rounds=40)
     procs = [
         subprocess.Popen(
-            [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+            [sys.executable, "-c", script],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
         )
         for _ in range(4)
     ]

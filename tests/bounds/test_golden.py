@@ -54,4 +54,4 @@ def test_golden_bounds_tighten_in_order():
             w = json.loads((GOLDEN / f"{key}-{method}.json").read_text())
             pairs = list(zip(w["lower"], w["upper"], strict=True))[:-1]
             widths.append(sum(np.sum(np.subtract(u, lo)) for lo, u in pairs))
-        assert all(b <= a + 1e-9 for a, b in zip(widths, widths[1:])), (key, widths)
+        assert all(b <= a + 1e-9 for a, b in zip(widths, widths[1:], strict=False)), widths

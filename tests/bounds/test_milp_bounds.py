@@ -7,6 +7,7 @@ import pytest
 from nsmlib.bounds import compute_bounds
 from nsmlib.bounds.cache import bounds_key
 from nsmlib.design import DesignSpace
+from nsmlib.errors import InputError
 from nsmlib.network import random_mlp
 
 
@@ -67,9 +68,7 @@ def test_cache_reuses_results(tmp_path, monkeypatch):
     assert k1 != k2 and len(list(tmp_path.glob("*.npz"))) == 1
 
 
-def test_parallel_jobs_match_serial():
+def test_jobs_are_gone_in_favour_of_a_client():
     net = random_mlp([3, 10, 10, 2], seed=3)
-    a = compute_bounds(net, 0, 1, "milp", t_max=5, jobs=1, cache=False)
-    b = compute_bounds(net, 0, 1, "milp", t_max=5, jobs=2, cache=False)
-    for x, y in zip(a.lower + a.upper, b.lower + b.upper, strict=True):
-        np.testing.assert_allclose(x, y, atol=1e-7)
+    with pytest.raises(InputError, match="client="):
+        compute_bounds(net, 0, 1, "milp", t_max=5, jobs=2, cache=False)

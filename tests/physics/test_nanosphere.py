@@ -80,9 +80,12 @@ def test_cross_section_is_efficiency_times_area() -> None:
     np.testing.assert_allclose(ns.cross_section(t, WL), q * np.pi * t.sum() ** 2, rtol=1e-12)
 
 
-def test_parallel_matches_serial() -> None:
-    x = ns.simulator().sample(4, seed=5)
-    np.testing.assert_allclose(ns.simulate(x, jobs=2), ns.simulate(x, jobs=1), rtol=1e-12)
+def test_on_a_dask_client_matches_serial() -> None:
+    from nsmlib.scaleout import client_for
+
+    x = ns.simulator().sample(6, seed=5)
+    with client_for(workers=2) as client:  # a real LocalCluster on 127.0.0.1
+        np.testing.assert_allclose(ns.simulate(x, client=client), ns.simulate(x), rtol=1e-12)
 
 
 def test_targets_off_grid() -> None:

@@ -57,6 +57,56 @@ def _sizes(ev: SubsetEvaluator, candidates: Sequence[int], select: int) -> list[
     return [d] if zero_inside else list(range(d + 1))
 
 
+BATCH = 8
+"""Subsets per task when the brute force runs on a Dask client."""
+
+
+def _evaluate_batch(batch, evaluator, cutoff=None, starts=None) -> list[SubsetEvaluation]:
+    """One task: the evaluations of a batch of subsets (``cutoff`` prunes certified ones)."""
+    starts = starts or {}
+    return [evaluator(s, cutoff=cutoff, start=starts.get(s)) for s in batch]
+
+
+def _evaluate_all(evaluator, subsets, client, cutoff, starts, desc, progress):
+    """Every subset's evaluation, as they finish: here, or on ``client`` in batches of
+    :data:`BATCH` with at most two batches per worker in flight, each batch submitted with the
+    best objective known at that moment (``cutoff()``) so that pruning sees every result the
+    client has returned so far."""
+    bar = _progress(None, len(subsets), desc, progress) if progress else None
+
+    def tick(n):
+        if bar is not None:
+            bar.update(n)
+
+    if client is None:
+        for s in subsets:
+            yield evaluator(s, cutoff=cutoff(), start=starts.get(s)), False
+            tick(1)
+    else:
+        from distributed import as_completed
+
+        ev_f = client.scatter([evaluator], broadcast=True, hash=False)[0]
+        batches = [subsets[i : i + BATCH] for i in range(0, len(subsets), BATCH)]
+        in_flight = 2 * max(1, len(client.scheduler_info().get("workers", {})))
+
+        def submit(b):
+            part = {s: starts.get(s) for s in b if starts.get(s) is not None}
+            return client.submit(_evaluate_batch, b, ev_f, cutoff(), part, pure=False)
+
+        queue = iter(batches)
+        ac = as_completed([submit(b) for b in itertools.islice(queue, in_flight)])
+        for fut in ac:
+            results = fut.result()
+            for e in results:
+                yield e, True
+            tick(len(results))
+            nxt = next(queue, None)
+            if nxt is not None:
+                ac.add(submit(nxt))
+    if bar is not None:
+        bar.close()
+
+
 def brute_force_selection(
     network,
     targets,
@@ -70,6 +120,7 @@ def brute_force_selection(
     force: bool = False,
     progress: bool = True,
     evaluator: SubsetEvaluator | None = None,
+    client=None,
     **options,
 ) -> SelectionResult:
     r"""Evaluate :math:`f(S)` on every subset of ``select`` candidate inputs; keep the best.
@@ -107,6 +158,10 @@ def brute_force_selection(
         Show a tqdm progress bar.
     evaluator
         A :class:`SubsetEvaluator` to use (and whose cache to reuse) instead of a new one.
+    client
+        A :class:`distributed.Client`: subsets are evaluated in batches of :data:`BATCH`, one
+        task each, on its workers; pruning uses the best objective returned so far.  ``None``
+        evaluates here.
     options
         :class:`SubsetEvaluator` options: ``heuristic``, ``time_limit``, ``threads``,
         ``mip_gap``, ``budget``, ``grid_steps``, ``seed``, ``cache``.
@@ -140,8 +195,10 @@ def brute_force_selection(
     trace: list[tuple[int, float, float]] = []
     evaluated: dict[Subset, SubsetEvaluation] = {}
 
+    remote = [0]  # evaluations made on the client's workers
+
     def count() -> int:
-        return ev.evaluations - first + (heur.evaluations if heur is not None else 0)
+        return ev.evaluations - first + (heur.evaluations if heur is not None else 0) + remote[0]
 
     def record(e: SubsetEvaluation, table: bool = True) -> None:
         before = trace[-1][0] if trace else 0
@@ -156,9 +213,15 @@ def brute_force_selection(
         if count() > before:
             trace.append((count(), time.perf_counter() - t0, best[0]))
 
+    def run(evaluator, order, desc, table=True, cutoff=lambda: None, starts=None):
+        for e, far in _evaluate_all(evaluator, order, client, cutoff, starts or {}, desc, progress):
+            remote[0] += int(far)
+            record(e, table=table)
+            yield e
+
     if not ev.certify:
-        for s in _progress(subsets, total, "brute force", progress):
-            record(ev(s))
+        for _ in run(ev, subsets, "brute force"):
+            pass
         status, bound, gap = "heuristic", -np.inf, np.inf
     else:
         starts: dict[Subset, np.ndarray | None] = {}
@@ -176,14 +239,15 @@ def brute_force_selection(
                 cache=ev.cache,
             )
             scores = {}
-            for s in _progress(subsets, total, "brute force (heuristic)", progress):
-                h = heur(s)
-                scores[s], starts[s] = h.objective, h.designs
-                record(h, table=False)
+            for h in run(heur, subsets, "brute force (heuristic)", table=False):
+                scores[h.subset], starts[h.subset] = h.objective, h.designs
             order = sorted(subsets, key=lambda s: (scores[s], s))
-        for s in _progress(order, total, "brute force (MILP)", progress):
-            cutoff = best[0] if prune and np.isfinite(best[0]) else None
-            record(ev(s, cutoff=cutoff, start=starts.get(s)))
+
+        def cutoff():
+            return best[0] if prune and np.isfinite(best[0]) else None
+
+        for _ in run(ev, order, "brute force (MILP)", cutoff=cutoff, starts=starts):
+            pass
         bound = min(e.bound for e in evaluated.values())
         gap = relative_gap(best[0], bound)
         status = "optimal" if _gap_closed(gap, ev.mip_gap) else "time_limit"

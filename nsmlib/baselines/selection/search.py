@@ -117,6 +117,7 @@ def _candidates(candidates: Iterable[int] | None, n: int) -> tuple[int, ...]:
 
 
 def _progress(iterable, total: int, desc: str, enabled: bool):
+    """``iterable`` behind a tqdm bar (or a bare bar to update by hand, for ``None``)."""
     if not enabled:
         return iterable
     from tqdm.auto import tqdm
