@@ -1,57 +1,45 @@
-"""The paper's gray ramp on ``spectral-4ink``, certified target by target (run by hand).
+"""The paper's gray ramp on ``spectral-4ink`` as one ``nsmlib batch`` per worker count (by hand).
 
 The paper (section 4.1) separates a 901-level perfect gray ramp with Gurobi on up to 30 cores,
-about 256 s per target (some 64 hours).  This runs nsmlib's branch-and-bound (and, with
-``--peers milp``, HiGHS on the MILP beside it, alternating) on every ``--stride``-th level and
-prints the median and total seconds, the certified count and the projected time for all 901
-levels; a markdown table goes to ``benchmarks/results/ramp-<date>.md``.
+about 256 s per target (some 64 hours).  This writes the ramp's targets to a ``.npy`` file and
+runs ``nsmlib batch`` on it, once for each ``--workers`` count (a fresh ``LocalCluster`` of that
+many single-threaded workers each time, so the counts are measured in the same run), and reports
+the wall time, the speed-up over the first count, the certified count and the per-target seconds
+into ``benchmarks/results/ramp-<date>.md``.
 
-    python benchmarks/ramp.py --jobs 2           # every level, bab only, both cores
-    python benchmarks/ramp.py --stride 10 --peers bab,milp --time-limit 30
-
-With ``--jobs N`` the levels are shared among N worker processes, one solver thread each (the
-issue's "2 cores" budget is ``--jobs 2``); the wall time of the whole ramp is printed too.
+    python benchmarks/ramp.py --workers 1,2               # all 901 levels, 1 then 2 workers
+    python benchmarks/ramp.py --stride 10 --workers 2     # every 10th level
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime as dt
+import json
 import os
 import platform
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-from tqdm.auto import tqdm
 
-from nsmlib import InverseProblem
 from nsmlib.physics.halftone import gray_ramp
 from nsmlib.surrogates import load
 
 HERE = Path(__file__).resolve().parent
 
 
-def solve_level(job: tuple[str, int, int, float, list[str]]) -> dict[str, tuple]:
-    """One ramp level with every peer (alternating order); seconds, certified, objective, gap."""
-    name, count, idx, time_limit, peers = job
-    s = load(name)
-    target = gray_ramp(s.simulator, count=count)[idx]
-    out = {}
-    for peer in peers if idx % 2 == 0 else peers[::-1]:
-        t0 = time.perf_counter()
-        r = InverseProblem(s.network, target, s.lower, s.upper).solve(
-            time_limit=time_limit, threads=1, method=peer
-        )
-        out[peer] = (time.perf_counter() - t0, r.certified, r.objective, r.gap)
-    return out
-
-
-def _warm(name: str) -> None:
-    s = load(name)
-    InverseProblem(s.network, np.full(s.network.output_size, 0.3), s.lower, s.upper).solve(
-        time_limit=5, threads=1, method="bab"
-    )
+def run_batch(name, targets_file, out, workers, time_limit, method, lower, upper) -> float:
+    """One ``nsmlib batch`` on a fresh local cluster; returns its wall seconds."""
+    cmd = [sys.executable, "-m", "nsmlib", "batch", name, "--targets", str(targets_file),
+           "--out", str(out), "--workers", str(workers), "--time-limit", str(time_limit),
+           "--threads", "1", "--method", method, "--lower", lower, "--upper", upper]  # fmt: skip
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True)
+    return time.perf_counter() - t0
 
 
 def main() -> None:
@@ -60,69 +48,59 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=901, help="levels of the ramp")
     ap.add_argument("--stride", type=int, default=1, help="solve every N-th level")
     ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per target")
-    ap.add_argument("--peers", default="bab", help="comma list of bab, milp")
-    ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--method", default="bab", help="solve method (bab, milp, auto)")
+    ap.add_argument("--workers", default="1,2", help="comma list of worker counts")
     ap.add_argument("--out", default=None, help="markdown file (default results/ramp-<date>.md)")
     args = ap.parse_args()
     s = load(args.surrogate)
-    ramp = gray_ramp(s.simulator, count=args.count)
-    picked = np.arange(0, len(ramp), args.stride)
-    peers = [p.strip() for p in args.peers.split(",") if p.strip()]
-    rows: dict[str, list[tuple[float, bool, float, float]]] = {p: [] for p in peers}
-    jobs = [(args.surrogate, args.count, int(i), args.time_limit, peers) for i in picked]
-    t_wall = time.perf_counter()
-    if args.jobs > 1:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_warm,
-                                 initargs=(args.surrogate,)) as pool:  # fmt: skip
-            done = pool.map(solve_level, jobs)
-            for out in tqdm(done, total=len(jobs), desc=f"{args.surrogate} gray ramp"):
-                for peer, row in out.items():
-                    rows[peer].append(row)
-    else:
-        _warm(args.surrogate)
-        t_wall = time.perf_counter()
-        for job in tqdm(jobs, desc=f"{args.surrogate} gray ramp"):
-            for peer, row in solve_level(job).items():
-                rows[peer].append(row)
-    wall = time.perf_counter() - t_wall
-    proj_wall = wall * args.count / len(picked)
+    ramp = gray_ramp(s.simulator, count=args.count)[:: args.stride]
+    lower, upper = ",".join(map(str, s.lower)), ",".join(map(str, s.upper))
+    counts = [int(w) for w in args.workers.split(",")]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        targets = Path(tmp) / "ramp.npy"
+        np.save(targets, ramp)
+        for w in counts:
+            out = Path(tmp) / f"ramp-{w}.jsonl"
+            wall = run_batch(args.surrogate, targets, out, w, args.time_limit, args.method,
+                             lower, upper)  # fmt: skip
+            res = [json.loads(line) for line in out.read_text().splitlines()]
+            rows.append((w, wall, res))
+    base = rows[0][1]
     lines = [
-        f"# Gray ramp on {args.surrogate}, {dt.date.today().isoformat()}",
+        f"# Gray ramp on {args.surrogate} with `nsmlib batch`, {dt.date.today().isoformat()}",
         "",
-        f"{len(picked)} of {args.count} levels (every {args.stride}-th), "
-        f"{args.time_limit:g} s per target, one solver thread in each of {args.jobs} "
-        f"process(es); {os.cpu_count()} cores, "
-        f"{platform.processor() or platform.machine()}, Python {platform.python_version()}.",
+        f"{len(ramp)} of {args.count} levels (every {args.stride}-th), method `{args.method}`, "
+        f"{args.time_limit:g} s per target, one solver thread per Dask worker; "
+        f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
+        f"Python {platform.python_version()}.",
         "",
         f"Command: `python benchmarks/ramp.py --stride {args.stride} --time-limit "
-        f"{args.time_limit:g} --peers {args.peers} --jobs {args.jobs}`",
+        f"{args.time_limit:g} --method {args.method} --workers {args.workers}`",
         "",
-        f"Wall time of the whole run: {wall:.1f} s; projected for all {args.count} levels: "
-        f"{proj_wall:.0f} s ({proj_wall / 60:.1f} min).",
-        "",
-        "| solver | certified | median s | max s | sum of s | one core, projected for all levels |",
-        "|---|---|---|---|---|---|",
+        "| workers | wall s | speed-up | certified | median s per target | max s | "
+        "projected for 901 levels |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for peer, rr in rows.items():
-        sec = np.array([r[0] for r in rr])
-        cert = sum(r[1] for r in rr)
-        proj = float(np.mean(sec) * args.count)
+    for w, wall, res in rows:
+        sec = np.array([r["seconds"] for r in res])
+        cert = sum(r["status"] == "optimal" for r in res)
+        proj = wall * args.count / len(ramp)
         lines.append(
-            f"| {peer} | {cert}/{len(rr)} | {np.median(sec):.2f} | {sec.max():.2f} | "
-            f"{sec.sum():.1f} | {proj:.0f} ({proj / 60:.1f} min) |"
+            f"| {w} | {wall:.1f} | {base / wall:.2f} | {cert}/{len(res)} | {np.median(sec):.2f} "
+            f"| {sec.max():.2f} | {proj:.0f} s ({proj / 60:.1f} min) |"
         )
-    if {"bab", "milp"} <= set(rows):
-        agree = [
-            abs(a[2] - b[2]) <= 1e-4 * max(1.0, abs(a[2]))
-            for a, b in zip(rows["bab"], rows["milp"], strict=True)
-            if a[1] and b[1]
-        ]
-        lines += ["", f"Both certified {len(agree)} levels; objectives agree on {sum(agree)}."]
-    lines += ["", "The paper: about 256 s per target with Gurobi on up to 30 cores (64 h)."]
+    objs = [{r["index"]: r["objective"] for r in res} for _, _, res in rows]
+    agree = all(
+        abs(objs[0][i] - o[i]) <= 1e-4 * max(1.0, abs(objs[0][i])) for o in objs[1:] for i in o
+    )
+    lines += [
+        "",
+        f"Objectives agree across worker counts: {agree}. Wall time includes starting the "
+        "cluster and importing nsmlib in each worker.",
+        "",
+        "The paper: about 256 s per target with Gurobi on up to 30 cores (64 h for 901 levels).",
+    ]
     text = "\n".join(lines) + "\n"
     print(text)
     out = Path(args.out) if args.out else HERE / "results" / f"ramp-{dt.date.today()}.md"
