@@ -1,8 +1,22 @@
-"""The app's one FigureWidget: target, prediction, gap trace and design panels."""
+"""An app's one FigureWidget, watched for a dead browser model; the inversion dashboard on it.
+
+:class:`FigureWatchdog` holds the figure in a box and rebuilds it (data and layout copied) when
+a browser view stops applying its edits: plotly's FigureWidget is an anywidget that imports its
+own copy of plotly.js; when that takes anywidget more than 2 s on a loaded page, the browser
+model drops every later message (the view keeps its first picture).  A fresh widget recovers.
+Every app holds one; :class:`Dashboard` (Apps 1 and 3) draws the four panels of
+:func:`nsmlib.plots.results.inversion_dashboard` through it.
+"""
+
+from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from copy import deepcopy
 from typing import Any
 
+import ipywidgets as w
 import numpy as np
 
 from nsmlib.apps._settings import (
@@ -11,170 +25,252 @@ from nsmlib.apps._settings import (
     FIGURE_ACK_TIMEOUT_S,
     MARKERS_UP_TO,
     MAX_FIGURE_REBUILDS,
-    _sync_figure_state,
+    _kernel_loop,
 )
+from nsmlib.plots import hybrid as hp
 from nsmlib.plots import results as rp
-from nsmlib.result import InversionResult
-from nsmlib.solvers.highs import TracePoint
+from nsmlib.result import InversionResult, TracePoint
 
 
-class FigureMixin:
-    """Drawing and browser-sync of the app's figure."""
+class FigureWatchdog:
+    """A FigureWidget in :attr:`box`, replaced when its browser model stops applying edits.
+
+    Parameters
+    ----------
+    build
+        Returns the empty figure (a :class:`plotly.graph_objects.FigureWidget`).
+    clicks
+        Trace name -> click callback (plotly's ``on_click``), kept across rebuilds.
+    timeout_s
+        Seconds a browser view may take to acknowledge an edit.
+    max_rebuilds
+        Rebuilds at most.
+    """
+
+    def __init__(
+        self,
+        build: Callable[[], Any],
+        clicks: dict[str, Callable[..., Any]] | None = None,
+        timeout_s: float = FIGURE_ACK_TIMEOUT_S,
+        max_rebuilds: int = MAX_FIGURE_REBUILDS,
+    ) -> None:
+        self.clicks = dict(clicks or {})
+        self.timeout_s, self.max_rebuilds = float(timeout_s), int(max_rebuilds)
+        self.loop = _kernel_loop()
+        self.rebuilds = 0
+        self.box = w.Box()
+        self._check_pending = False
+        self._install(build())
+
+    def _install(self, fig: Any) -> None:
+        fig.add_class("nsm-figure")
+        self.index = {tr.name: i for i, tr in enumerate(fig.data)}
+        for name, callback in self.clicks.items():
+            fig.data[self.index[name]].on_click(callback)
+        #: the last trace edit a browser view acknowledged (-1: none ever rendered)
+        self.ack_id = -1
+        #: when an edit started waiting for its acknowledgement
+        self.unacked_since: float | None = None
+        fig.observe(self.on_ack, names="_js2py_traceDeltas")
+        self.figure = fig
+        self.box.children = (fig,)
+
+    def trace(self, name: str) -> Any:
+        """The figure's trace named ``name``."""
+        return self.figure.data[self.index[name]]
+
+    @contextmanager
+    def edit(self) -> Iterator[Any]:
+        """``with watchdog.edit() as fig:`` one batch of edits, watched once it is sent."""
+        with self.figure.batch_update():
+            yield self.figure
+        self.sent()
+
+    def sync(self) -> None:
+        """Copy the figure's current data and layout into its synced initial state.
+
+        A FigureWidget sends every change made after its creation as a one-off message to the
+        views that exist; a view created later (voila connecting after the notebook ran) starts
+        from ``_widget_data`` / ``_widget_layout``, which plotly refreshes only when the figure
+        itself is displayed.  Nested in an app it never is, so do what its
+        ``_repr_mimebundle_`` does.
+        """
+        fig = self.figure
+        try:
+            fig._widget_layout = deepcopy(fig._layout_obj._props)
+            fig._widget_data = deepcopy(fig._data)
+        except AttributeError:  # another plotly version: nothing to do
+            pass
+
+    def on_ack(self, change: dict) -> None:
+        """A browser view applied trace edit ``trace_edit_id`` (or rendered the figure)."""
+        msg = change.get("new")
+        if isinstance(msg, dict) and "trace_edit_id" in msg:
+            ack = int(msg["trace_edit_id"])
+            if ack > self.ack_id:
+                self.ack_id = ack
+                # progress: restart the clock (acks may trail the edits while a solve streams)
+                pending = ack < self._last_edit()
+                self.unacked_since = time.perf_counter() if pending else None
+
+    def _last_edit(self) -> int:
+        return int(getattr(self.figure, "_last_trace_edit_id", 0))
+
+    def sent(self) -> None:
+        """After an edit: start the clock if a browser view has not applied it yet; check."""
+        if self.ack_id < 0:
+            return  # no browser view ever rendered it (no browser, or not displayed yet)
+        if self.ack_id < self._last_edit() and self.unacked_since is None:
+            self.unacked_since = time.perf_counter()
+        self.check()
+
+    def check(self) -> bool:
+        """Rebuild the figure if an edit waited :attr:`timeout_s` for its acknowledgement (a
+        check is scheduled on the kernel loop while one waits); ``True`` when it did."""
+        since = self.unacked_since
+        if since is None or self.rebuilds >= self.max_rebuilds:
+            return False
+        left = self.timeout_s - (time.perf_counter() - since)
+        if left > 0:
+            if self.loop is not None and not self._check_pending:
+                self._check_pending = True
+                self.loop.call_later(left + 0.5, self._scheduled_check)
+            return False
+        self.rebuilds += 1
+        old = self.figure
+        old.unobserve(self.on_ack, names="_js2py_traceDeltas")
+        import plotly.graph_objects as go
+
+        self._install(go.FigureWidget(data=list(old.data), layout=old.layout))
+        old.close()
+        return True
+
+    def _scheduled_check(self) -> None:
+        self._check_pending = False
+        self.check()
+
+
+class AppBox(w.VBox):
+    """An app's root box: displaying it syncs its figure's state first (see
+    :meth:`FigureWatchdog.sync`), so that a view created later shows the figure as it is."""
+
+    def __init__(self, children: Sequence[Any], watch: FigureWatchdog, css: str) -> None:
+        super().__init__(list(children), layout=w.Layout(width="100%"))
+        self.add_class(css)
+        self._watch = watch
+
+    def _repr_mimebundle_(self, **kwargs: Any) -> Any:
+        self._watch.sync()
+        return super()._repr_mimebundle_(**kwargs)
+
+
+class Dashboard:
+    """The inversion dashboard (target, gap, design and residual panels) of Apps 1 and 3.
+
+    Parameters
+    ----------
+    sources
+        Incumbent sources with a marker trace in the gap panel
+        (:func:`nsmlib.plots.hybrid.gapwatch_dashboard`); none: the plain dashboard.
+    """
+
+    def __init__(self, sources: Sequence[str] = ()) -> None:
+        self.sources = tuple(sources)
+        self.watch = FigureWatchdog(self._build)
+
+    def _build(self) -> Any:
+        size = {"width": FIG_WIDTH, "height": FIG_HEIGHT}
+        if self.sources:
+            return hp.gapwatch_dashboard(widget=True, sources=self.sources, **size)
+        return rp.inversion_dashboard(None, widget=True, **size)
 
     @property
-    def widget(self) -> Any:
-        """The whole app, ready to display (its figure's current state synced first)."""
-        _sync_figure_state(self.figure)
-        return self._root
+    def figure(self) -> Any:
+        return self.watch.figure
 
-    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
-        return self.widget._repr_mimebundle_(**kwargs)
+    def trace(self, name: str) -> Any:
+        return self.watch.trace(name)
 
-    def _trace(self, name: str) -> Any:
-        return self.figure.data[self._trace_index[name]]
+    def reset(
+        self, surrogate: Any, axis: np.ndarray, target: np.ndarray, reference: Any = None
+    ) -> None:
+        """Axis titles and target of ``surrogate``; no prediction, gap or design (but the
+        ``reference`` design)."""
+        meta = surrogate.metadata
+        name = str(meta.get("output_axis_name") or "output")
+        with self.watch.edit() as fig:
+            for panel in ("target", "residual"):
+                fig.layout[rp.DASHBOARD_PANELS[panel][0]].title.text = name
+            fig.layout[rp.DASHBOARD_PANELS["target"][1]].title.text = str(
+                meta.get("output_name") or "value"
+            )
+        self.draw_target(axis, target)
+        self.clear_prediction()
+        self.draw_gap([])
+        self.draw_design(surrogate, None, reference)
 
-    def _draw_target(self) -> None:
-        mode = "lines+markers" if self.output_axis.size <= MARKERS_UP_TO else "lines"
-        with self.figure.batch_update():
-            tr = self._trace(rp.TARGET)
-            tr.x, tr.y = self.output_axis, self.target
+    def draw_target(self, axis: np.ndarray, target: np.ndarray) -> None:
+        mode = "lines+markers" if axis.size <= MARKERS_UP_TO else "lines"
+        with self.watch.edit():
+            tr = self.trace(rp.TARGET)
+            tr.x, tr.y = axis, target
             tr.mode = mode
-            self._trace(rp.PREDICTION).mode = mode
-        self._note_figure_sent()
+            self.trace(rp.PREDICTION).mode = mode
 
-    def _clear_prediction(self) -> None:
-        with self.figure.batch_update():
+    def clear_prediction(self) -> None:
+        with self.watch.edit():
             for name in (rp.PREDICTION, rp.PROCESS, rp.RESIDUAL, rp.DESIGN):
-                tr = self._trace(name)
+                tr = self.trace(name)
                 tr.x, tr.y = [], []
-        self._note_figure_sent()
 
-    def _draw_prediction(self, res: InversionResult) -> None:
-        axis = self.output_axis
+    def draw_prediction(self, res: InversionResult, surrogate: Any, axis: np.ndarray) -> None:
+        """The prediction, the process re-simulated at the design, and the residual."""
         sim = None
         if res.x is not None:
             try:
-                sim = np.asarray(self.surrogate.simulate(res.x[None, :]), dtype=float).reshape(-1)
+                sim = np.asarray(surrogate.simulate(res.x[None, :]), dtype=float).reshape(-1)
             except Exception:
                 sim = None
             if sim is not None and sim.size != axis.size:
                 sim = None
         resid = rp.residual_data(res.target, res.prediction, axis)
-        with self.figure.batch_update():
-            pred, proc, bars = (self._trace(n) for n in (rp.PREDICTION, rp.PROCESS, rp.RESIDUAL))
-            if res.prediction is None:
-                pred.x, pred.y = [], []
-            else:
-                pred.x, pred.y = axis, res.prediction
-            if sim is None:
-                proc.x, proc.y = [], []
-            else:
-                proc.x, proc.y = axis, sim
+        with self.watch.edit():
+            pred, proc, bars = (self.trace(n) for n in (rp.PREDICTION, rp.PROCESS, rp.RESIDUAL))
+            pred.x, pred.y = ([], []) if res.prediction is None else (axis, res.prediction)
+            proc.x, proc.y = ([], []) if sim is None else (axis, sim)
             bars.x, bars.y = resid["x"], resid["y"]
             bars.marker.color = resid["colors"]
-        self._note_figure_sent()
 
-    def _draw_gap(self, trace: list[TracePoint], until: float | None = None) -> None:
+    def draw_gap(self, trace: list[TracePoint], until: float | None = None) -> None:
+        """Incumbent and bound curves (and the improving incumbents by source)."""
         data = rp.gap_trace_data(trace, until=until)
-        with self.figure.batch_update():
-            inc, bnd = self._trace(rp.INCUMBENT), self._trace(rp.BOUND)
+        marks = hp.incumbents_by_source(trace) if self.sources else {}
+        with self.watch.edit() as fig:
+            inc, bnd = self.trace(rp.INCUMBENT), self.trace(rp.BOUND)
             inc.x, inc.y = data["incumbent_x"], data["incumbent_y"]
             bnd.x, bnd.y = data["bound_x"], data["bound_y"]
-            self.figure.layout.annotations[rp.DASHBOARD_PANELS["gap"][2]].text = rp.gap_title(data)
-        self._note_figure_sent()
+            fig.layout.annotations[rp.DASHBOARD_PANELS["gap"][2]].text = rp.gap_title(data)
+            for source in self.sources:
+                tr = self.trace(hp.marker_name(source))
+                d = marks.get(source, {"x": [], "y": []})
+                tr.x, tr.y = d["x"], d["y"]
 
-    def _draw_design(self, x: np.ndarray | None) -> None:
-        s = self.surrogate
+    def draw_design(
+        self, surrogate: Any, x: np.ndarray | None, reference: np.ndarray | None = None
+    ) -> None:
+        """The design ``x`` (and a ``reference`` design) in the surrogate's box."""
+        s = surrogate
         props = rp.design_trace_props(
-            x, s.lower, s.upper, s.input_names, self.preset_design, orientation="v"
+            x, s.lower, s.upper, s.input_names, reference, orientation="v"
         )
-        yaxis = rp.DASHBOARD_PANELS["design"][1]
-        with self.figure.batch_update():
+        with self.watch.edit() as fig:
             for name in (rp.BOX, rp.REFERENCE, rp.DESIGN):
-                self._trace(name).update(props[name])
-            self.figure.layout[yaxis].range = props["range"]["range"]
-        self._note_figure_sent()
+                self.trace(name).update(props[name])
+            fig.layout[rp.DASHBOARD_PANELS["design"][1]].range = props["range"]["range"]
 
-    # -- figure watchdog -------------------------------------------------------------------
-    def _new_figure(self, source: Any = None) -> Any:
-        """The app's single FigureWidget (four panels, see :func:`rp.inversion_dashboard`).
-
-        Parameters
-        ----------
-        source
-            A figure to copy (data and layout) instead of the empty dashboard.
-        """
-        import plotly.graph_objects as go
-
-        if source is None:
-            fig = rp.inversion_dashboard(None, widget=True, width=FIG_WIDTH, height=FIG_HEIGHT)
-        else:
-            fig = go.FigureWidget(data=list(source.data), layout=source.layout)
-        fig.add_class("nsm-figure")
-        self._trace_index = {tr.name: i for i, tr in enumerate(fig.data)}
-        self._fig_ack_id = -1
-        self._fig_unacked_since: float | None = None
-        fig.observe(self._on_figure_ack, names="_js2py_traceDeltas")
-        return fig
-
-    def _on_figure_ack(self, change: dict) -> None:
-        """A browser view of the figure applied trace edit ``trace_edit_id`` (or rendered)."""
-        msg = change.get("new")
-        if isinstance(msg, dict) and "trace_edit_id" in msg:
-            ack = int(msg["trace_edit_id"])
-            if ack > self._fig_ack_id:
-                self._fig_ack_id = ack
-                # progress: restart the clock (acks may trail the edits while a solve streams)
-                pending = ack < getattr(self.figure, "_last_trace_edit_id", 0)
-                self._fig_unacked_since = time.perf_counter() if pending else None
-
-    def _note_figure_sent(self) -> None:
-        """Start the clock on an edit the browser has not acknowledged yet; check the figure."""
-        if self._fig_ack_id < 0:
-            return  # no browser view ever rendered it (no browser, or not displayed yet)
-        if self._fig_ack_id < getattr(self.figure, "_last_trace_edit_id", 0):
-            if self._fig_unacked_since is None:
-                self._fig_unacked_since = time.perf_counter()
-        self._check_figure()
-
-    def _check_figure(self) -> None:
-        """Replace the FigureWidget if its browser model stopped applying updates.
-
-        plotly's FigureWidget is an anywidget that imports its own copy of plotly.js; when that
-        takes anywidget more than 2 s on a loaded page, the browser model drops every later
-        message (the view keeps its first picture).  A fresh widget recovers.
-        """
-        since = self._fig_unacked_since
-        if since is None or time.perf_counter() - since < FIGURE_ACK_TIMEOUT_S:
-            return
-        if self.figure_rebuilds >= MAX_FIGURE_REBUILDS:
-            return
-        self.figure_rebuilds += 1
-        old = self.figure
-        old.unobserve(self._on_figure_ack, names="_js2py_traceDeltas")
-        new = self._new_figure(source=old)
-        self.figure = new
-        self._figure_box.children = (new,)
-        old.close()
-
-    def _draw_axes(self) -> None:
-        meta = self.surrogate.metadata
-        name = str(meta.get("output_axis_name") or "output")
-        value = str(meta.get("output_name") or "value")
-        with self.figure.batch_update():
-            for panel in ("target", "residual"):
-                self.figure.layout[rp.DASHBOARD_PANELS[panel][0]].title.text = name
-            self.figure.layout[rp.DASHBOARD_PANELS["target"][1]].title.text = value
-
-    def _reset_result_figures(self) -> None:
-        self._draw_axes()
-        self._draw_target()
-        self._clear_prediction()
-        self._draw_gap([])
-        self._draw_design(None)
-        self.details.value = ""
-        self._render_status()
-
-    # ------------------------------------------------------------------------------------------
-    # callbacks (widget thread)
-    # ------------------------------------------------------------------------------------------
+    def show(self, res: InversionResult, surrogate: Any, axis: np.ndarray, reference: Any) -> None:
+        """A finished solve: its gap, its prediction (when it has a design) and its design."""
+        self.draw_gap(res.trace, until=res.seconds)
+        if res.x is not None:
+            self.draw_prediction(res, surrogate, axis)
+        self.draw_design(surrogate, res.x, reference)

@@ -1,16 +1,36 @@
-"""A solve in the background: start, ticker thread, stop, wait, finish and status lines."""
+"""One background solve of an app, and the buttons and status line that drive it.
+
+:class:`BackgroundRun` runs a solve through :class:`~nsmlib.methods.run.SolveRun` off the widget
+thread, hands its progress events to a callback on the kernel's IO loop (at most every
+``redraw_s`` seconds), stops it on request and hands the result (or the error) to a second
+callback, once.  Every app holds one (``app.runner``) and passes its callbacks explicitly::
+
+    runner = BackgroundRun(on_progress=draw, on_result=show, on_error=fail)
+    runner.start(problem.solve)        # any callable taking ``on_progress`` and ``stop``
+    runner.stop()
+    result = runner.wait()
+
+:class:`RunControls` holds the run, stop (and reset) buttons, the time-limit slider and the
+status line, the buttons and any controls given to :meth:`RunControls.lock` disabled while the
+runner runs (``traitlets.dlink`` of :attr:`BackgroundRun.running`).
+"""
+
+from __future__ import annotations
 
 import html
+import operator
 import threading
 import time
+from collections.abc import Callable, Sequence
 from typing import Any
 
+import ipywidgets as w
 import numpy as np
+import traitlets
 
-from nsmlib.apps._settings import FIGURE_ACK_TIMEOUT_S, _fmt, _fmt_gap, _kernel_loop
-from nsmlib.problem import InverseProblem
-from nsmlib.result import InversionResult
-from nsmlib.solvers.highs import TracePoint
+from nsmlib.apps._settings import _fmt, _fmt_gap, _kernel_loop, _row
+from nsmlib.methods.run import SolveRun
+from nsmlib.result import InversionResult, TracePoint, relative_gap
 
 #: seconds between two redraws while a run goes on (at most 5 per second)
 REDRAW_S = 0.2
@@ -22,139 +42,118 @@ STATUS_WORDS = {
     "interrupted": "stopped, not certified",
     "infeasible": "no feasible design",
 }
+_COLORS = {
+    "optimal": "#2ca02c",
+    "infeasible": "#d62728",
+    "error": "#d62728",
+    "running": "#1f77b4",
+    "solving": "#1f77b4",
+}
 
 
-class BackgroundRunMixin:
-    """A solve through :meth:`InverseProblem.start <nsmlib.problem.InverseProblem.start>` off
-    the widget thread, redrawn by a ticker thread at most every :attr:`_redraw_s` seconds.
+class BackgroundRun(traitlets.HasTraits):
+    """A solve off the widget thread, its progress streamed to ``on_progress``.
 
-    The app provides ``solve_options()`` (with a ``time_limit``), the traits ``running`` (or
-    the one :attr:`_busy_trait` names), ``state`` and ``result``, the widgets ``status`` and
-    ``stop_button``, and the hooks :meth:`_problem`, :meth:`_clear_run_view`,
-    :meth:`_draw_live`, :meth:`_live_status`, :meth:`_show_result`, :meth:`_idle_html` and
-    :meth:`_done_html` (and :meth:`_start_run` where the run does not start as
-    ``_problem().start(**opts)``).
+    Parameters
+    ----------
+    on_progress
+        ``on_progress(trace, elapsed)`` with the events so far, on the kernel's thread: once at
+        the start, then at most every ``redraw_s`` seconds while the solve runs.
+    on_result
+        ``on_result(result)`` once when the solve ended, on the kernel's thread, before
+        :attr:`running` turns false.
+    on_error
+        ``on_error(exception)`` instead, when the solve raised.
+    redraw_s
+        Seconds between two progress callbacks.
+    name
+        Name of the ticker thread.
+    noun
+        What the app calls a run in its messages.
     """
 
-    #: what the app calls a run in its messages
-    _run_noun = "solve"
-    #: name of the ticker thread
-    _ticker_name = "nsm-run"
-    #: collect the last progress events once the run ended, before finishing it
-    _drain_when_done = True
-    #: the Bool trait that is true while a run goes on
-    _busy_trait = "running"
-    #: the value of ``state`` while a run goes on
-    _running_state = "running"
-    #: seconds between two redraws while a run goes on
-    _redraw_s = REDRAW_S
+    #: trait, true from :meth:`start` until ``on_result`` (or ``on_error``) returned
+    running = traitlets.Bool(False)
 
-    def _init_runner(self, time_limit: float) -> None:
+    def __init__(
+        self,
+        on_progress: Callable[[list[TracePoint], float], None],
+        on_result: Callable[[InversionResult], None],
+        on_error: Callable[[BaseException], None],
+        redraw_s: float = REDRAW_S,
+        name: str = "nsm-run",
+        noun: str = "solve",
+    ) -> None:
+        super().__init__()
+        self.on_progress, self.on_result, self.on_error = on_progress, on_result, on_error
+        self.redraw_s, self.name, self.noun = float(redraw_s), name, noun
+        self.loop = _kernel_loop()
         self._lock = threading.Lock()
         self._render_lock = threading.RLock()
-        self._live: list[TracePoint] = []
-        self._handle: Any = None
+        self._events: list[TracePoint] = []
+        self._run: SolveRun | None = None
         self._ticker: threading.Thread | None = None
         self._finished = threading.Event()
         self._finished.set()
         self._outcome_ready = threading.Event()
-        self._render_pending = False
+        self._outcome_ready.set()
+        self._redraw_pending = False
         self._direct = False
-        self._stopping = False
-        self._loop = _kernel_loop()
-        self._t_start = 0.0
-        self._run_limit = float(time_limit)
+        #: true once :meth:`stop` asked the running solve to stop
+        self.stopping = False
+        #: progress callbacks of the running (or last) solve
         self.updates = 0
+        self.started = 0.0
+        self.result: InversionResult | None = None
         self.error: BaseException | None = None
 
     @property
-    def _busy(self) -> bool:
-        return bool(getattr(self, self._busy_trait))
-
-    @_busy.setter
-    def _busy(self, value: bool) -> None:
-        setattr(self, self._busy_trait, value)
-
-    # -- hooks -------------------------------------------------------------------------------
-    def _start_run(self, opts: dict[str, Any]) -> Any:
-        """Start the solve with ``opts``; returns its :class:`~nsmlib.progress.SolveRun`."""
-        return self._problem().start(**opts)
-
-    def _problem(self) -> InverseProblem:
-        """The problem a run starts (the current surrogate and target)."""
-        raise NotImplementedError
-
-    def _clear_run_view(self) -> None:
-        """Forget what the last run showed (called before the new one starts)."""
-
-    def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
-        """Draw the progress of the running solve."""
-
-    def _live_status(
-        self, trace: list[TracePoint], elapsed: float, inc: float, bnd: float, nodes: int
-    ) -> str:
-        """The status line of the running solve."""
-        raise NotImplementedError
-
-    def _show_result(self, res: InversionResult) -> None:
-        """Show the finished (or stopped) solve, set :attr:`result` and :attr:`state`."""
-        raise NotImplementedError
-
-    def _idle_html(self) -> str:
-        """The status line before any run."""
-        raise NotImplementedError
-
-    def _done_html(self, res: InversionResult, color: str, word: str) -> str:
-        """The status line of a finished run."""
-        raise NotImplementedError
-
-    # -- running -----------------------------------------------------------------------------
-    def run(self, blocking: bool = False) -> InversionResult | None:
-        """Start a solve of the current target.
-
-        Parameters
-        ----------
-        blocking
-            Wait for the result (the figure updates as in the app).
-
-        Returns
-        -------
-        InversionResult or None
-            The result when ``blocking`` (``None`` if the solve failed: see :attr:`error`).
-        """
-        if self._busy:
-            raise RuntimeError(f"a {self._run_noun} is already running; stop it first")
-        opts = self.solve_options()
-        self._run_limit = float(opts["time_limit"])
+    def trace(self) -> list[TracePoint]:
+        """Progress events of the running (or last) solve received so far."""
         with self._lock:
-            self._live = []
-        self.updates = 0
-        self._stopping = False
-        self.error = None
-        self.result = None
-        self._direct = False
-        self._render_pending = False
-        self._finished = threading.Event()
-        self._outcome_ready = threading.Event()
-        self._clear_run_view()
-        self._t_start = time.perf_counter()
-        self.state = self._running_state
-        self._busy = True
-        self._handle = self._start_run(opts)
-        self._render_live()
-        self._ticker = threading.Thread(target=self._tick, name=self._ticker_name, daemon=True)
-        self._ticker.start()
-        return self.wait() if blocking else None
+            return list(self._events)
 
-    def stop(self) -> None:
-        """Ask the running solve to stop; the best design so far is kept."""
-        if self._busy and self._handle is not None:
-            self._stopping = True
-            self._handle.stop()
-            self.stop_button.disabled = True
+    @property
+    def elapsed(self) -> float:
+        """Seconds since the running (or last) solve started."""
+        return time.perf_counter() - self.started
+
+    def require_idle(self) -> None:
+        """Raise :class:`RuntimeError` while a solve runs."""
+        if self.running:
+            raise RuntimeError(f"stop the running {self.noun} first")
+
+    def start(self, solve: Callable[..., InversionResult]) -> None:
+        """Start ``solve`` (called with ``on_progress`` and ``stop`` keywords, as
+        :class:`~nsmlib.methods.run.SolveRun` calls it) in its own thread."""
+        if self.running:
+            raise RuntimeError(f"a {self.noun} is already running; stop it first")
+        with self._lock:
+            self._events = []
+        self.updates, self.stopping, self._direct, self._redraw_pending = 0, False, False, False
+        self.result, self.error = None, None
+        self._finished, self._outcome_ready = threading.Event(), threading.Event()
+        self.started = time.perf_counter()
+        self.running = True
+        self._run = SolveRun(solve)
+        self.redraw()
+        self._ticker = threading.Thread(target=self._tick, name=self.name, daemon=True)
+        self._ticker.start()
+
+    def stop(self) -> bool:
+        """Ask the running solve to stop (its best design so far is kept); ``False`` when none
+        runs."""
+        if not self.running or self._run is None:
+            return False
+        self.stopping = True
+        self._run.stop()
+        if not self._outcome_ready.is_set():
+            self._on_ui(self._redraw_once)  # the status line says "stopping" at once
+        return True
 
     def wait(self, timeout: float | None = None) -> InversionResult | None:
-        """Wait for the running solve and its final redraw; returns :attr:`result`."""
+        """Wait for the running solve and its ``on_result``; the result (``None`` when the solve
+        raised, or after ``timeout`` seconds)."""
         if self._ticker is None:
             return self.result
         if threading.current_thread() is threading.main_thread():
@@ -166,53 +165,48 @@ class BackgroundRunMixin:
             return None
         return self.result
 
-    @property
-    def trace(self) -> list[TracePoint]:
-        """Progress events of the running (or last) solve received so far."""
-        with self._lock:
-            return list(self._live)
-
-    def _require_idle(self) -> None:
-        if self._busy:
-            raise RuntimeError(f"stop the running {self._run_noun} first")
+    def redraw(self) -> None:
+        """Hand the events so far to ``on_progress`` now (while the solve runs)."""
+        with self._render_lock:
+            if self._finished.is_set():
+                return
+            self.updates += 1
+            self.on_progress(self.trace, self.elapsed)
 
     # -- ticker thread -----------------------------------------------------------------------
     def _drain(self) -> None:
-        got = self._handle.events() if self._handle is not None else []
+        got = self._run.events()
         if got:
             with self._lock:
-                self._live.extend(got)
+                self._events.extend(got)
 
     def _tick(self) -> None:
-        """Ticker thread: collect events, ask for a redraw at most every :attr:`_redraw_s`."""
-        handle = self._handle
-        while not handle.done:
-            time.sleep(self._redraw_s)
+        """Collect events; ask for a redraw at most every :attr:`redraw_s`; then finish."""
+        run = self._run
+        while not run.done:
+            time.sleep(self.redraw_s)
             self._drain()
-            if not handle.done and not self._render_pending:
-                self._render_pending = True
-                self._on_ui(self._render_live_once)
-        if self._drain_when_done:
-            self._drain()
+            if not run.done and not self._redraw_pending:
+                self._redraw_pending = True
+                self._on_ui(self._redraw_once)
+        self._drain()
         self._outcome_ready.set()
         self._on_ui(self._finish_once)
-        time.sleep(FIGURE_ACK_TIMEOUT_S + 0.5)  # a dead browser model: rebuild the figure
-        self._on_ui(self._check_figure)
 
-    def _on_ui(self, fn: Any) -> None:
+    def _on_ui(self, fn: Callable[[], None]) -> None:
         """Run ``fn`` on the kernel's thread (directly without a kernel loop)."""
-        loop = self._loop
+        loop = self.loop
         if loop is None or self._direct or threading.current_thread() is threading.main_thread():
             fn()
         else:
             loop.add_callback(fn)
 
-    def _render_live_once(self) -> None:
-        self._render_pending = False
+    def _redraw_once(self) -> None:
+        self._redraw_pending = False
         if self._outcome_ready.is_set():
             return
         try:
-            self._render_live()
+            self.redraw()
         except Exception:  # a failed redraw must not stop the solve
             pass
 
@@ -222,61 +216,194 @@ class BackgroundRunMixin:
                 return
             try:
                 try:
-                    res, err = self._handle.result(timeout=0), None
-                except BaseException as exc:  # shown in the status line
+                    res, err = self._run.result(timeout=0), None
+                except BaseException as exc:  # handed to on_error
                     res, err = None, exc
-                self._finish(res, err)
+                self.result, self.error = res, err
+                if res is None:
+                    self.on_error(err)
+                else:
+                    with self._lock:
+                        self._events = list(res.trace)
+                    self.on_result(res)
             finally:
-                self._busy = False
+                self.running = False
                 self._finished.set()
 
-    # -- rendering ---------------------------------------------------------------------------
-    def _render_live(self) -> None:
-        with self._render_lock:
-            if self._finished.is_set() and self.state != self._running_state:
-                return
-            trace = self.trace
-            elapsed = time.perf_counter() - self._t_start
-            self.updates += 1
-            self._draw_live(trace, elapsed)
-            inc = min((p.incumbent for p in trace), default=np.inf)
-            bnd = max((p.bound for p in trace), default=-np.inf)
-            nodes = max((p.nodes for p in trace), default=0)
-            self.status.value = self._live_status(trace, elapsed, inc, bnd, nodes)
 
-    def _finish(self, res: InversionResult | None, err: BaseException | None) -> None:
-        if res is None:
-            self.error, self.state = err, "error"
-            self._render_status()
-            return
-        with self._lock:
-            self._live = list(res.trace)
-        self._show_result(res)
-
-    def _render_status(self) -> None:
-        if self.state == "error":
-            msg = html.escape(f"{type(self.error).__name__}: {self.error}")
-            self.status.value = (
-                "<span class='nsm-state' data-state='error' data-status='error'>"
-                f"<b style='color:#d62728'>error</b></span> · {msg}"
-            )
-            return
-        res = self.result
-        if res is None:
-            if not self._busy:
-                self.status.value = (
-                    f"<span class='nsm-state' data-state='idle'><b>ready</b></span> · "
-                    f"{self._idle_html()}"
-                )
-            return
-        color = {"optimal": "#2ca02c"}.get(res.status, "#ff7f0e")
-        word = STATUS_WORDS.get(res.status, res.status.replace("_", " "))
-        self.status.value = self._done_html(res, color, word)
+def best_so_far(trace: Sequence[TracePoint]) -> tuple[float, float, int]:
+    """The best incumbent, the best bound and the most nodes among ``trace``'s events."""
+    inc = min((p.incumbent for p in trace), default=np.inf)
+    bnd = max((p.bound for p in trace), default=-np.inf)
+    nodes = max((p.nodes for p in trace), default=0)
+    return inc, bnd, nodes
 
 
-def _done_numbers(res: InversionResult) -> str:
-    """Objective, bound, gap and seconds of a finished run."""
+def state_html(state: str, status: str | None = None, updates: int | None = None) -> str:
+    """The ``span.nsm-state`` that opens a status line: its ``data-state`` (``idle``, the
+    running state, ``done`` or ``error``), ``data-status`` and ``data-updates``."""
+    attrs = f"data-state='{state}'"
+    if status is not None:
+        attrs += f" data-status='{html.escape(status)}'"
+    if updates is not None:
+        attrs += f" data-updates='{int(updates)}'"
+    label = "ready" if state == "idle" else status if state == "done" and status else state
+    color = _COLORS.get(status if state == "done" else state, "#ff7f0e" if status else "")
+    style = f" style='color:{color}'" if color else ""
+    return f"<span class='nsm-state' {attrs}><b{style}>{html.escape(label)}</b></span>"
+
+
+def done_html(res: InversionResult, updates: int | None = None) -> str:
+    """The start of a finished run's status line: status, its words, objective, bound, gap."""
+    word = STATUS_WORDS.get(res.status, res.status.replace("_", " "))
     return (
-        f"objective {_fmt(res.objective)} · bound {_fmt(res.bound)}"
+        f"{state_html('done', res.status, updates)} ({html.escape(word)})"
+        f" · objective {_fmt(res.objective)} · bound {_fmt(res.bound)}"
         f" · <span class='nsm-gap'>gap {_fmt_gap(res.gap)}</span> · {res.seconds:.2f} s"
     )
+
+
+def live_html(
+    state: str,
+    trace: Sequence[TracePoint],
+    elapsed: float,
+    limit: float,
+    stage: str,
+    extra: str = "",
+    updates: int | None = None,
+) -> str:
+    """The status line of a running solve: seconds, incumbent, bound, gap, ``extra``, stage."""
+    inc, bnd, _ = best_so_far(trace)
+    return (
+        f"{state_html(state, updates=updates)} · {elapsed:.1f} s of {limit:.0f} s"
+        f" · incumbent {_fmt(inc)} · bound {_fmt(bnd)} · gap {_fmt_gap(relative_gap(inc, bnd))}"
+        f"{extra} · <span style='color:#666'>{stage}</span>"
+    )
+
+
+def error_html(err: BaseException | None) -> str:
+    """The status line of a failed run (or action)."""
+    msg = html.escape(f"{type(err).__name__}: {err}")
+    return f"{state_html('error', 'error')} · {msg}"
+
+
+class RunControls:
+    """The run, stop and (optional) reset buttons, the time-limit slider and the status line.
+
+    Parameters
+    ----------
+    runner
+        The app's runner: the run button and the locked controls are disabled while it runs,
+        the stop button while it does not (or once it was pressed).
+    label
+        Text of the run button; its CSS class is ``nsm-<label>``.
+    on_run
+        Called by the run button when no run goes on.
+    on_reset
+        Called by the reset button (no reset button when ``None``).
+    time_limit
+        Initial value of the time-limit slider (seconds).
+    stop_tip
+        Tooltip of the stop button.
+    """
+
+    def __init__(
+        self,
+        runner: BackgroundRun,
+        label: str,
+        on_run: Callable[[], Any],
+        on_reset: Callable[[], Any] | None = None,
+        time_limit: float = 20.0,
+        stop_tip: str = "stop the solver; the best design so far is kept",
+    ) -> None:
+        self.runner = runner
+        self.run_button = w.Button(description=label, button_style="primary", icon="play")
+        self.run_button.add_class(f"nsm-{label.lower()}")
+        self.stop_button = w.Button(
+            description="Stop", button_style="danger", icon="stop", tooltip=stop_tip
+        )
+        self.stop_button.add_class("nsm-stop")
+        self.buttons: list[w.Button] = [self.run_button, self.stop_button]
+        self.reset_button: w.Button | None = None
+        if on_reset is not None:
+            self.reset_button = w.Button(
+                description="Reset", icon="undo", tooltip="restore the defaults"
+            )
+            self.reset_button.add_class("nsm-reset")
+            self.reset_button.on_click(lambda _b: on_reset())
+            self.buttons.append(self.reset_button)
+        self.time_limit_slider = w.FloatSlider(
+            value=float(time_limit),
+            min=1.0,
+            max=max(120.0, float(time_limit)),
+            step=1.0,
+            description="time limit (s)",
+            readout_format=".0f",
+            continuous_update=False,
+            style={"description_width": "90px"},
+            layout=w.Layout(width="370px"),
+        )
+        self.time_limit_slider.add_class("nsm-time-limit")
+        self.status = w.HTML(layout=w.Layout(margin="6px 0 6px 0", min_height="24px"))
+        self.status.add_class("nsm-status")
+        self.run_button.on_click(lambda _b: None if runner.running else on_run())
+        self.stop_button.on_click(lambda _b: self.stop())
+        traitlets.dlink((runner, "running"), (self.stop_button, "disabled"), operator.not_)
+        self.lock(self.run_button, self.time_limit_slider)
+
+    def lock(self, *widgets: Any) -> None:
+        """Disable ``widgets`` while the runner runs."""
+        for widget in widgets:
+            traitlets.dlink((self.runner, "running"), (widget, "disabled"))
+
+    def stop(self) -> None:
+        """Stop the running solve (the stop button greys out until the next run)."""
+        if self.runner.stop():
+            self.stop_button.disabled = True
+
+    def halt(self, timeout: float = 60.0) -> None:
+        """Stop the running solve (if any) and wait up to ``timeout`` seconds for it."""
+        if self.runner.running:
+            self.stop()
+            self.runner.wait(timeout)
+
+    @property
+    def time_limit(self) -> float:
+        """The time-limit slider's value in seconds."""
+        return float(self.time_limit_slider.value)
+
+    @time_limit.setter
+    def time_limit(self, value: float) -> None:
+        self.time_limit_slider.max = max(self.time_limit_slider.max, float(value))
+        self.time_limit_slider.value = float(value)
+
+    def row(self, *extra: Any, margin: str = "8px 0 0 0") -> w.HBox:
+        """The buttons and the time-limit slider in a row (``extra`` widgets after them)."""
+        return w.HBox([*self.buttons, self.time_limit_slider, *extra], layout=_row(margin=margin))
+
+    def show(self, text: str) -> None:
+        """Replace the status line."""
+        self.status.value = text
+
+    def show_idle(self, text: str) -> None:
+        self.status.value = f"{state_html('idle')} · {text}"
+
+    def show_error(self, err: BaseException | None) -> None:
+        self.status.value = error_html(err)
+
+    def render(
+        self,
+        state: str,
+        error: BaseException | None,
+        result: InversionResult | None,
+        idle: str,
+        done: Callable[[InversionResult], str],
+    ) -> None:
+        """The status line of an app that is in ``state``: its error, ``done(result)``, or the
+        ``idle`` text (while the runner runs, its progress callback writes the line)."""
+        if state == "error":
+            self.show_error(error)
+        elif result is not None:
+            self.show(done(result))
+        elif not self.runner.running:
+            self.show_idle(idle)

@@ -1,19 +1,11 @@
-"""Settings and small helpers shared by the app's parts."""
+"""Settings and small helpers shared by the apps."""
 
+import html
 from typing import Any
 
 import ipywidgets as w
 import numpy as np
 
-#: target presets: key -> label shown in the picker
-PRESETS: dict[str, str] = {
-    "simulated": "simulated design (random, seeded)",
-    "reachable": "surrogate prediction at a random design (reachable)",
-    "flat": "flat level",
-    "bump": "smooth bump",
-    "custom": "custom (edited sliders)",
-}
-DEFAULT_PRESET = "simulated"
 DEFAULT_TIME_LIMIT = 20.0
 #: seconds between two figure / status refreshes while solving (at most 10 per second)
 REFRESH_S = 0.1
@@ -52,23 +44,39 @@ def _kernel_loop() -> Any:
     return loop if hasattr(loop, "add_callback") else None
 
 
-def _sync_figure_state(fig: Any) -> None:
-    """Copy a FigureWidget's current data and layout into its synced initial state.
-
-    A plotly FigureWidget sends every change made after its creation as a one-off message to
-    the views that exist; a view created later (the app displayed inside a box, or voila
-    connecting after the notebook ran) starts from ``_widget_data`` / ``_widget_layout``, which
-    plotly refreshes only when the figure itself is displayed.  Nested in the app it never is,
-    so do what its ``_repr_mimebundle_`` does.
-    """
-    from copy import deepcopy
-
-    try:
-        fig._widget_layout = deepcopy(fig._layout_obj._props)
-        fig._widget_data = deepcopy(fig._data)
-    except AttributeError:  # another plotly version: nothing to do
-        pass
-
-
 def _row(**kw: Any) -> w.Layout:
     return w.Layout(align_items="center", flex_flow="row wrap", **kw)
+
+
+def design_table(s: Any, x: Any, reference: Any = None, note: str = "") -> str:
+    """A table of the design ``x`` (and a ``reference`` design) of surrogate ``s`` in its box,
+    ``note`` in small print under it."""
+    rows = "".join(
+        f"<tr><td>{html.escape(name)}</td><td><b>{'–' if x is None else f'{x[i]:.6g}'}</b></td>"
+        + ("" if reference is None else f"<td>{reference[i]:.4g}</td>")
+        + f"<td>[{s.lower[i]:g}, {s.upper[i]:g}]</td></tr>"
+        for i, name in enumerate(s.input_names)
+    )
+    ref = "" if reference is None else "<th>preset design</th>"
+    return (
+        "<table style='border-collapse:collapse' cellpadding='3'>"
+        f"<tr><th>input</th><th>design</th>{ref}<th>box</th></tr>{rows}</table>"
+        f"<div style='color:#555;margin-top:6px;font-size:90%'>{note}</div>"
+    )
+
+
+class Part:
+    """An app's attribute served by one of its parts: ``surrogate = Part("picker",
+    "surrogate")`` reads ``app.picker.surrogate`` (and writes it where ``settable``)."""
+
+    def __init__(self, part: str, name: str, doc: str = "", settable: bool = False) -> None:
+        self.part, self.name, self.settable = part, name, settable
+        self.__doc__ = doc or f"``{part}.{name}``"
+
+    def __get__(self, obj: Any, owner: Any = None) -> Any:
+        return self if obj is None else getattr(getattr(obj, self.part), self.name)
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        if not self.settable:
+            raise AttributeError(f"{self.name} is read-only")
+        setattr(getattr(obj, self.part), self.name, value)

@@ -33,7 +33,6 @@ The notebook ``apps/04-branching-explorer.ipynb`` only creates and displays
 
 from __future__ import annotations
 
-import html
 from typing import Any
 
 import ipywidgets as w
@@ -41,23 +40,17 @@ import numpy as np
 import traitlets
 
 from nsmlib import surrogates
-from nsmlib.apps._figure import FigureMixin
+from nsmlib.apps._figure import AppBox
 from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
 from nsmlib.apps._presets import NOISE as NOISE
-from nsmlib.apps._presets import PresetMixin
+from nsmlib.apps._presets import SurrogatePicker
 from nsmlib.apps._runner import REDRAW_S as REDRAW_S  # public here too
-from nsmlib.apps._runner import BackgroundRunMixin, _done_numbers
-from nsmlib.apps._settings import (
-    _fmt,
-    _fmt_gap,
-    _row,
-)
-from nsmlib.apps._targets import TargetMixin
+from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html
+from nsmlib.apps._search_view import SearchView, info_html, step_html
+from nsmlib.apps._settings import Part, _row
 from nsmlib.plots import bab as bp
-from nsmlib.plots.results import gap_trace_data
 from nsmlib.problem import BAB_MAX_INPUTS, InverseProblem
-from nsmlib.result import InversionResult
-from nsmlib.solvers.highs import TracePoint, relative_gap
+from nsmlib.result import InversionResult, TracePoint
 
 __all__ = ["GRAY_LEVELS", "MAX_TREE_NODES", "BranchingExplorerApp", "explorable"]
 
@@ -65,7 +58,7 @@ __all__ = ["GRAY_LEVELS", "MAX_TREE_NODES", "BranchingExplorerApp", "explorable"
 MAX_TREE_NODES = 3000
 #: cells per side of the objective drawn under a two-input search
 RESOLUTION = 120
-FIG_WIDTH, FIG_HEIGHT = 1220, 900
+IDLE = "pick a target and press <b>Run</b>; then step through the tree and click its nodes"
 
 _EXPLORABLE: list[str] | None = None
 
@@ -88,9 +81,7 @@ def explorable() -> list[str]:
     return list(_EXPLORABLE)
 
 
-class BranchingExplorerApp(
-    BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, traitlets.HasTraits
-):
+class BranchingExplorerApp(traitlets.HasTraits):
     """Run the branch-and-bound and step through its tree; the widget is :attr:`widget`.
 
     Parameters
@@ -102,7 +93,7 @@ class BranchingExplorerApp(
         Initial time limit in seconds.
     preset
         Initial target preset (default: the middle gray for reflectance surrogates, else
-        ``unreachable``); see :meth:`presets`.
+        ``unreachable``); see ``picker.presets()``.
     seed
         Seed of the random presets.
     threads
@@ -113,23 +104,23 @@ class BranchingExplorerApp(
     Attributes
     ----------
     running : bool
-        Trait, true while a search runs.
+        Trait, true while a search runs (follows ``runner.running``).
     state : str
         Trait, ``"idle"``, ``"running"``, ``"done"`` or ``"error"``.
     step : int
         Trait, the step shown (0: the root bounded; linked to the slider).
     selected : int
-        Trait, the selected node id (``-1``: none).
+        Trait, the selected node id (``-1``: none; linked to the node box).
     result : InversionResult or None
         The last finished (or stopped) search, its tree in ``result.tree``.
     tree : nsmlib.bab.tree.Tree or None
         The tree shown.
+    runner, picker, controls, view
+        The app's parts (:class:`~nsmlib.apps._runner.BackgroundRun`,
+        :class:`~nsmlib.apps._presets.SurrogatePicker`,
+        :class:`~nsmlib.apps._runner.RunControls`,
+        :class:`~nsmlib.apps._search_view.SearchView`).
     """
-
-    _run_noun = "search"
-    _ticker_name = "nsm-explorer"
-    _drain_when_done = False
-    _fallback_preset = "unreachable"
 
     running = traitlets.Bool(False)
     state = traitlets.Unicode("idle")
@@ -155,44 +146,60 @@ class BranchingExplorerApp(
         if surrogate not in names:
             raise ValueError(f"surrogate {surrogate!r} is not explorable; choose one of {names}")
         self.threads, self.mip_gap = int(threads), float(mip_gap)
-        self._defaults = {
-            "surrogate": surrogate,
-            "time_limit": float(time_limit),
-            "preset": preset,
-            "seed": int(seed),
-        }
-        self._syncing = False
-        self._init_runner(time_limit)
-        self.preset_design: np.ndarray | None = None
+        self._defaults = {"surrogate": surrogate, "time_limit": float(time_limit)}
+        self._defaults.update(preset=preset, seed=int(seed))
+        self.error: BaseException | None = None
         self.tree: Any = None
+        self._target = np.zeros(0)
         self._pos: dict[int, tuple[float, int]] = {}
         self._steps: list[int] = []
         self._shown_ids: list[int] = []
         self._grid: Any = None
-        self._target = np.zeros(0)
-        self._build_widgets(names)
-        self.select_surrogate(surrogate, preset=preset)
-
-    # ------------------------------------------------------------------------------------------
-    # widgets
-    # ------------------------------------------------------------------------------------------
-    def _build_widgets(self, names: list[str]) -> None:
-        self._build_preset_widgets(names)
-        self.run_button = w.Button(description="Run", button_style="primary", icon="play")
-        self.run_button.add_class("nsm-run")
-        self.stop_button = w.Button(
-            description="Stop",
-            button_style="danger",
-            icon="stop",
-            disabled=True,
-            tooltip="stop the search; the best design and the tree so far are kept",
+        self._live_problem: InverseProblem | None = None
+        self._limit = float(time_limit)
+        self.runner = BackgroundRun(
+            self._draw_live, self._finish, self._render_status, name="nsm-explorer", noun="search"
         )
-        self.stop_button.add_class("nsm-stop")
-        self.reset_button = w.Button(description="Reset", icon="undo")
-        self.reset_button.add_class("nsm-reset")
-        self.status = w.HTML(layout=w.Layout(margin="6px 0 6px 0", min_height="24px"))
-        self.status.add_class("nsm-status")
+        traitlets.dlink((self.runner, "running"), (self, "running"))
+        self.picker = p = SurrogatePicker(
+            names,
+            ("gray", "reachable", "unreachable"),
+            default=f"gray-{GRAY_LEVELS[1]:g}",
+            fallback="unreachable",
+            seed=seed,
+            on_target=self._on_target,
+            on_error=self._render_status,
+            guard=self.runner.require_idle,
+        )
+        stop_tip = "stop the search; the best design and the tree so far are kept"
+        self.controls = c = RunControls(
+            self.runner, "Run", self.run, self.reset, time_limit, stop_tip
+        )
+        c.lock(*p.controls, c.reset_button)
+        self._build_step_controls()
+        self.view = SearchView(self._on_node_click)
+        self.info = w.HTML(layout=w.Layout(margin="0 0 0 8px", min_height="60px"))
+        self.info.add_class("nsm-info")
+        self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
+        self.description = p.description
+        self.run_button, self.stop_button, self.reset_button = c.buttons
+        self.time_limit_slider, self.status = c.time_limit_slider, c.status
+        steps = [self.play, self.prev_button, self.step_slider, self.next_button, self.node_box]
+        self.widget = AppBox(
+            [
+                *p.rows(hint=False),
+                c.row(),
+                c.status,
+                w.HBox([*steps, self.step_label], layout=_row()),
+                self.view.watch.box,
+                self.info,
+            ],
+            self.view.watch,
+            "nsm-explorer-app",
+        )
+        p.select(surrogate, preset=preset)
 
+    def _build_step_controls(self) -> None:
         self.play = w.Play(value=0, min=0, max=0, step=1, interval=400, disabled=True)
         self.play.add_class("nsm-play")
         self.step_slider = w.IntSlider(
@@ -207,10 +214,13 @@ class BranchingExplorerApp(
         )
         self.step_slider.add_class("nsm-step")
         w.jslink((self.play, "value"), (self.step_slider, "value"))
+        traitlets.link((self, "step"), (self.step_slider, "value"))
         self.prev_button = w.Button(description="Prev", icon="step-backward", disabled=True)
         self.prev_button.add_class("nsm-prev")
         self.next_button = w.Button(description="Next", icon="step-forward", disabled=True)
         self.next_button.add_class("nsm-next")
+        self.prev_button.on_click(lambda _b: self.set_step(self.step - 1))
+        self.next_button.on_click(lambda _b: self.set_step(self.step + 1))
         self.node_box = w.BoundedIntText(
             value=0,
             min=0,
@@ -221,96 +231,61 @@ class BranchingExplorerApp(
             style={"description_width": "40px"},
         )
         self.node_box.add_class("nsm-node")
+        traitlets.link((self, "selected"), (self.node_box, "value"))
         self.step_label = w.HTML(layout=w.Layout(margin="0 0 0 12px"))
         self.step_label.add_class("nsm-step-label")
+        self.runner.observe(lambda _c: self._enable_steps(), names="running")
 
-        self.figure_rebuilds = 0
-        self.figure = self._new_figure()
-        self._figure_box = w.Box([self.figure])
-        self.info = w.HTML(layout=w.Layout(margin="0 0 0 8px", min_height="60px"))
-        self.info.add_class("nsm-info")
-
-        self.step_slider.observe(self._on_step_slider, names="value")
-        self.node_box.observe(self._on_node_box, names="value")
-        self.run_button.on_click(lambda _b: self.run(blocking=False))
-        self.stop_button.on_click(lambda _b: self.stop())
-        self.reset_button.on_click(lambda _b: self.reset())
-        self.prev_button.on_click(lambda _b: self.set_step(self.step - 1))
-        self.next_button.on_click(lambda _b: self.set_step(self.step + 1))
-        self._root = w.VBox(
-            [
-                w.HBox([self.surrogate_picker, self.description], layout=_row()),
-                w.HBox([self.preset_picker, self.seed_box], layout=_row()),
-                w.HBox(
-                    [self.run_button, self.stop_button, self.reset_button, self.time_limit_slider],
-                    layout=_row(margin="8px 0 0 0"),
-                ),
-                self.status,
-                w.HBox(
-                    [
-                        self.play,
-                        self.prev_button,
-                        self.step_slider,
-                        self.next_button,
-                        self.node_box,
-                        self.step_label,
-                    ],
-                    layout=_row(),
-                ),
-                self._figure_box,
-                self.info,
-            ],
-            layout=w.Layout(width="100%"),
-        )
-        self._root.add_class("nsm-explorer-app")
-
-    def _new_figure(self, source: Any = None) -> Any:
-        """The one FigureWidget (:func:`nsmlib.plots.bab.explorer_dashboard`), its node
-        markers clickable."""
-        import plotly.graph_objects as go
-
-        if source is None:
-            fig = bp.explorer_dashboard(widget=True, width=FIG_WIDTH, height=FIG_HEIGHT)
-        else:
-            fig = go.FigureWidget(data=list(source.data), layout=source.layout)
-        fig.add_class("nsm-figure")
-        self._trace_index = {tr.name: i for i, tr in enumerate(fig.data)}
-        fig.data[self._trace_index["nodes"]].on_click(self._on_node_click)
-        self._fig_ack_id = -1
-        self._fig_unacked_since = None
-        fig.observe(self._on_figure_ack, names="_js2py_traceDeltas")
-        return fig
+    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
+        return self.widget._repr_mimebundle_(**kwargs)
 
     # ------------------------------------------------------------------------------------------
     # surrogate and target
     # ------------------------------------------------------------------------------------------
+    figure = Part("view", "figure", "The app's FigureWidget (the explorer dashboard).")
+    surrogate = Part("picker", "surrogate", "The selected surrogate.")
+    preset_design = Part("picker", "preset_design", "The design behind a reachable target.")
+    time_limit = Part("controls", "time_limit", "The time limit in seconds.", settable=True)
+    trace = Part("runner", "trace", "Progress events of the running (or last) search.")
+
+    @property
+    def target(self) -> np.ndarray:
+        """The current target (a copy)."""
+        return self._target.copy()
+
+    #: ``select_surrogate(name, preset=None)``: select a surrogate, apply a preset (default: its
+    #: default preset)
+    select_surrogate = Part("picker", "select", "Select a surrogate and apply a preset.")
+    #: ``set_target_preset(name, seed=None)``: apply a preset (``gray-0.45``, ``reachable``,
+    #: ``unreachable``); returns the target
+    set_target_preset = Part("picker", "apply", "Apply a target preset; returns the target.")
+
     def set_target(self, values: Any, keep_design: bool = False) -> None:
         """Set a target by hand (one value per output); clears the shown search."""
-        v = self._checked_target(values)
+        v = self.picker.check(values)
         if not keep_design:
-            self.preset_design = None
-        self._set_target(v)
+            self.picker.mark_custom()
+        self._on_target(v, False)
 
-    def _set_target(self, values: np.ndarray) -> None:
-        self._target = values
-        self._grid_objective()
-        self._clear_search()
-
-    def _surrogate_loaded(self) -> None:
-        """The objective grid of a two-input surrogate and the boxes panel's axes."""
-        self._grid = None
-        if self.surrogate.network.input_size == 2:
-            from nsmlib.plots.regions import region_grid
-
+    def _on_target(self, target: np.ndarray, new_surrogate: bool) -> None:
+        if new_surrogate:  # the objective grid of a two-input surrogate, the boxes' axes
+            self.error, self.state = None, "idle"
             s = self.surrogate
-            self._grid = region_grid(s.network, s.lower, s.upper, RESOLUTION)
-        self._draw_box_axes()
+            self._grid = None
+            if s.network.input_size == 2:
+                from nsmlib.analysis.regions import region_grid
+
+                self._grid = region_grid(s.network, s.lower, s.upper, RESOLUTION)
+            self.view.axes(s)
+        self._target = np.array(target, dtype=np.float64)
+        self.view.objective(self._grid, self._target)
+        self._clear_search()
 
     # ------------------------------------------------------------------------------------------
     # running
     # ------------------------------------------------------------------------------------------
     def solve_options(self) -> dict[str, Any]:
-        """What :meth:`run` passes to :meth:`InverseProblem.start`."""
+        """What :meth:`run` passes to :meth:`InverseProblem.solve`."""
         return {
             "method": "bab",
             "time_limit": self.time_limit,
@@ -319,29 +294,33 @@ class BranchingExplorerApp(
             "start": None,  # the search finds its own incumbents: the tree shows how
         }
 
-    def _problem(self) -> InverseProblem:
-        s = self.surrogate
-        self._live_problem = InverseProblem(
-            s.network, self.target, s.lower, s.upper, **s.design_constraints()
-        )
-        return self._live_problem
+    def run(self, blocking: bool = False) -> InversionResult | None:
+        """Start a search of the current target; with ``blocking`` wait for its result
+        (``None`` if it failed: see :attr:`error`)."""
+        self.runner.require_idle()
+        s, target, opts = self.surrogate, self.target, self.solve_options()
 
-    def _clear_run_view(self) -> None:
+        def solve(**run: Any) -> InversionResult:
+            cons = s.design_constraints()
+            problem = InverseProblem(s.network, target, s.lower, s.upper, **cons)
+            self._live_problem = problem  # its live tree grows while the search runs
+            return problem.solve(**opts, **run)
+
+        self._live_problem, self._limit = None, opts["time_limit"]
+        self.error, self.state = None, "running"
         self._clear_search()
+        self.runner.start(solve)
+        return self.runner.wait() if blocking else None
+
+    stop = Part("controls", "stop", "Ask the running search to stop; its tree is kept.")
+    wait = Part("runner", "wait", "``wait(timeout=None)``: the result once the search ended.")
 
     def reset(self) -> None:
         """Stop any search and restore the defaults."""
-        if self.running:
-            self.stop()
-            self.wait(timeout=60)
+        self.controls.halt()
         d = self._defaults
         self.time_limit = d["time_limit"]
-        self._syncing = True
-        try:
-            self.seed_box.value = d["seed"]
-        finally:
-            self._syncing = False
-        self.select_surrogate(d["surrogate"], preset=d["preset"])
+        self.picker.select(d["surrogate"], preset=d["preset"], seed=d["seed"])
 
     # ------------------------------------------------------------------------------------------
     # stepping and selecting
@@ -356,10 +335,9 @@ class BranchingExplorerApp(
         if not self._steps:
             return
         k = int(np.clip(k, 0, len(self._steps) - 1))
-        if self.step_slider.value != k:
-            self.step_slider.value = k  # draws through _on_step_slider
+        if self.step != k:
+            self.step = k  # draws through _on_step (and moves the slider)
         else:
-            self.step = k
             self._draw_step()
 
     def step_nodes(self, k: int | None = None) -> list[int]:
@@ -374,348 +352,112 @@ class BranchingExplorerApp(
         """Select node ``i``: highlight it, show its box and fill the info panel."""
         if self.tree is None or not 0 <= int(i) < len(self.tree):
             raise ValueError(f"no node {i} in the tree shown")
-        self.selected = int(i)
-        if self.node_box.value != self.selected:
-            self._syncing = True
-            try:
-                self.node_box.value = self.selected
-            finally:
-                self._syncing = False
+        if self.selected != int(i):
+            self.selected = int(i)  # draws through _on_selected (and fills the node box)
+        else:
+            self._draw_selection()
+
+    @traitlets.observe("step")
+    def _on_step(self, _change: dict) -> None:
+        self._draw_step()
+
+    @traitlets.observe("selected")
+    def _on_selected(self, _change: dict) -> None:
         self._draw_selection()
-        self.info.value = self._info_html(self.tree.nodes[self.selected])
 
     def _on_node_click(self, _trace: Any, points: Any, _state: Any) -> None:
         inds = list(getattr(points, "point_inds", []) or [])
         if inds and 0 <= inds[0] < len(self._shown_ids):
             self.select_node(self._shown_ids[inds[0]])
 
+    def _enable_steps(self) -> None:
+        off = not self._steps or self.runner.running
+        for c in (self.step_slider, self.play, self.prev_button, self.next_button, self.node_box):
+            c.disabled = off
+
+    def _set_step_controls(self) -> None:
+        """The step controls' ranges for the tree shown, at its last step."""
+        last = max(len(self._steps) - 1, 0)
+        self.step_slider.max = self.play.max = last
+        self.play.value = last
+        self.node_box.max = max(len(self.tree) - 1, 0) if self.tree is not None else 0
+        self._enable_steps()
+        self.set_step(last)
+
     # ------------------------------------------------------------------------------------------
     # rendering
     # ------------------------------------------------------------------------------------------
-    def _trace(self, name: str) -> Any:
-        return self.figure.data[self._trace_index[name]]
-
-    def _draw_progress(self, trace: list[TracePoint], until: float | None = None) -> None:
-        data = gap_trace_data(trace, until=until)
-        with self.figure.batch_update():
-            inc, bnd = self._trace("incumbent"), self._trace("bound")
-            inc.x, inc.y = data["incumbent_x"], data["incumbent_y"]
-            bnd.x, bnd.y = data["bound_x"], data["bound_y"]
-        self._note_figure_sent()
-
-    def _grid_objective(self) -> None:
-        """The objective under a two-input search (empty for more inputs)."""
-        hm = self._trace("objective")
-        with self.figure.batch_update():
-            if self._grid is None or self._target.size == 0:
-                hm.x, hm.y, hm.z = [], [], []
-            else:
-                obj = self._grid.objective(self._target)
-                lo, hi = float(obj.min()), float(np.quantile(obj, 0.6))
-                hm.x, hm.y, hm.z = self._grid.x, self._grid.y, obj
-                hm.zmin, hm.zmax = lo, max(hi, lo + 1e-12)
-        self._note_figure_sent()
-
-    def _draw_box_axes(self) -> None:
-        s = self.surrogate
-        n = s.network.input_size
-        xa, ya, ann = bp.EXPLORER_PANELS["boxes"]
-        design = self._trace("design box")
-        with self.figure.batch_update():
-            if n == 2:
-                self.figure.layout[xa].title.text = s.input_names[0]
-                self.figure.layout[ya].title.text = s.input_names[1]
-                self.figure.layout[xa].range = [float(s.lower[0]), float(s.upper[0])]
-                self.figure.layout[ya].range = [float(s.lower[1]), float(s.upper[1])]
-                self.figure.layout[ya].tickvals = None
-                self.figure.layout[ya].ticktext = None
-                xs, ys = bp.box_outline(s.lower, s.upper)
-                design.x, design.y = xs, ys
-                design.line.width = 2
-                title = "boxes at this step, over ‖F(x) − t‖₁"
-            else:
-                self.figure.layout[xa].title.text = "position in the design box (0 = lower)"
-                self.figure.layout[ya].title.text = "input"
-                self.figure.layout[xa].range = [-0.05, 1.05]
-                self.figure.layout[ya].range = [n - 0.5, -0.5]
-                self.figure.layout[ya].tickvals = list(range(n))
-                self.figure.layout[ya].ticktext = list(s.input_names)
-                xs, ys = [], []
-                for i in range(n):
-                    xs += [0.0, 1.0, None]
-                    ys += [i, i, None]
-                design.x, design.y = xs, ys
-                design.line.width = 10
-                title = "selected box per input"
-            self.figure.layout.annotations[ann].text = title
-        self._note_figure_sent()
-
     def _clear_search(self) -> None:
         """Forget the shown tree and result (a new target, surrogate or run)."""
-        self.result = None
-        self.tree = None
+        self.result, self.tree = None, None
         self._pos, self._steps, self._shown_ids = {}, [], []
+        self.view.clear()
         self.selected = -1
-        with self.figure.batch_update():
-            for name in ("edges", "nodes", "step", "selected", "incumbent", "bound", "now"):
-                self._trace(name).x, self._trace(name).y = [], []
-            for status in bp.STATUS_COLOURS:
-                tr = self._trace(f"{status} boxes")
-                tr.x, tr.y = [], []
-            for name in ("selected box", "best design"):
-                self._trace(name).x, self._trace(name).y = [], []
-            self.figure.layout.annotations[0].text = "search tree"
-        self._note_figure_sent()
-        self._set_step_controls(0)
+        self._set_step_controls()
         self.info.value = ""
         self.step_label.value = ""
         self._render_status()
 
-    def _set_step_controls(self, n: int) -> None:
-        self._syncing = True
-        try:
-            last = max(n - 1, 0)
-            self.step_slider.max = last
-            self.step_slider.value = last
-            self.play.max = last
-            self.play.value = last
-            self.node_box.max = max(len(self.tree) - 1, 0) if self.tree is not None else 0
-        finally:
-            self._syncing = False
-        self.step = max(n - 1, 0)
-        self._enable_steps()
-
-    def _enable_steps(self) -> None:
-        off = not self._steps or self.running
-        for c in (self.step_slider, self.play, self.prev_button, self.next_button, self.node_box):
-            c.disabled = off
-
     def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
-        self._draw_progress(trace, until=elapsed)
-        tree = getattr(getattr(self, "_live_problem", None), "live_tree", None)
-        if tree is None or not len(tree):
-            return
-        pos = bp.tree_layout(tree, MAX_TREE_NODES)
-        if not pos:
-            return
-        data = bp.tree_step_data(tree, pos, len(pos) - 1)
-        with self.figure.batch_update():
-            e, n = self._trace("edges"), self._trace("nodes")
-            e.x, e.y = data["edge_x"], data["edge_y"]
-            n.x, n.y = data["x"], data["y"]
-            n.marker.color = data["colour"]
-            n.customdata, n.text = data["ids"], data["text"]
-        self._note_figure_sent()
-
-    def _live_status(
-        self, trace: list[TracePoint], elapsed: float, inc: float, bnd: float, nodes: int
-    ) -> str:
+        self.view.progress(trace, until=elapsed)
+        tree = getattr(self._live_problem, "live_tree", None)
+        pos = bp.tree_layout(tree, MAX_TREE_NODES) if tree is not None and len(tree) else {}
+        if pos:
+            self.view.tree(tree, pos, len(pos) - 1)
         stage = (
             "stopping after the current batch…"
-            if self._stopping
+            if self.runner.stopping
             else "branch and bound… (the tree grows; step through it when it ends)"
         )
-        return (
-            f"<span class='nsm-state' data-state='running' data-updates='{self.updates}'>"
-            "<b style='color:#1f77b4'>running</b></span>"
-            f" · {elapsed:.1f} s of {self._run_limit:.0f} s · nodes {nodes}"
-            f" · incumbent {_fmt(inc)} · bound {_fmt(bnd)}"
-            f" · gap {_fmt_gap(relative_gap(inc, bnd))}"
-            f" · <span style='color:#666'>{stage}</span>"
-        )
+        nodes = f" · nodes {max((p.nodes for p in trace), default=0)}"
+        u = self.runner.updates
+        self.controls.show(live_html("running", trace, elapsed, self._limit, stage, nodes, u))
 
-    def _show_result(self, res: InversionResult) -> None:
-        self._draw_progress(res.trace, until=res.seconds)
-        self.result = res
-        self.tree = res.tree
-        self.state = "done"
+    def _finish(self, res: InversionResult) -> None:
+        self.view.progress(res.trace, until=res.seconds)
+        self.result, self.tree, self.state = res, res.tree, "done"
         if self.tree is not None and len(self.tree):
             self._pos = bp.tree_layout(self.tree, MAX_TREE_NODES)
             self._steps = bp.tree_steps(self.tree, MAX_TREE_NODES)
-            shown = len(self._pos)
-            self.figure.layout.annotations[0].text = (
-                f"search tree: {len(self.tree)} nodes"
-                + (f" (the first {shown} drawn)" if shown < len(self.tree) else "")
-                + " · click a node"
-            )
-            depths = sorted({d for _, d in self._pos.values()})
-            every = max(1, len(depths) // 12)
-            ticks = depths[::every]
-            with self.figure.batch_update():
-                self.figure.layout.yaxis.tickvals = [-d for d in ticks]
-                self.figure.layout.yaxis.ticktext = [str(d) for d in ticks]
-            self._set_step_controls(len(self._steps))
-            self._draw_best(res)
-            self._draw_step()
+            self.view.finished(self.tree, self._pos)
+            self.view.best(self.surrogate, res.x)
+            self._set_step_controls()
         self._render_status()
-
-    def _draw_best(self, res: InversionResult) -> None:
-        tr = self._trace("best design")
-        s = self.surrogate
-        with self.figure.batch_update():
-            if res.x is None:
-                tr.x, tr.y = [], []
-            elif s.network.input_size == 2:
-                tr.x, tr.y = [float(res.x[0])], [float(res.x[1])]
-            else:
-                span = np.where(s.upper > s.lower, s.upper - s.lower, 1.0)
-                tr.x = ((res.x - s.lower) / span).tolist()
-                tr.y = list(range(s.network.input_size))
-        self._note_figure_sent()
 
     def _draw_step(self) -> None:
         """The tree, the partition and the progress marker at :attr:`step`; selects the box
         the step split (the root at step 0)."""
-        tree, k = self.tree, self.step
+        tree, k, s = self.tree, self.step, self.surrogate
         if tree is None or not self._steps:
             return
         upto = self._steps[k]
-        data = bp.tree_step_data(tree, self._pos, upto)
-        self._shown_ids = data["ids"]
         new = self.step_nodes(k)
         parent = tree.nodes[new[0]].parent if k > 0 else 0
-        t_now = tree.nodes[upto].seconds
-        with self.figure.batch_update():
-            e, n = self._trace("edges"), self._trace("nodes")
-            e.x, e.y = data["edge_x"], data["edge_y"]
-            n.x, n.y = data["x"], data["y"]
-            n.marker.color = data["colour"]
-            n.customdata, n.text = data["ids"], data["text"]
-            hl = [i for i in (parent, *new) if i in self._pos]
-            st = self._trace("step")
-            st.x, st.y = [self._pos[i][0] for i in hl], [-self._pos[i][1] for i in hl]
-            ys = [p.incumbent for p in self.result.trace if np.isfinite(p.incumbent)]
-            ys += [p.bound for p in self.result.trace if np.isfinite(p.bound)]
-            now = self._trace("now")
-            if ys:
-                now.x, now.y = [t_now, t_now], [min(ys), max(ys)]
-            boxes = bp.boxes_at(tree, upto) if self.surrogate.network.input_size == 2 else {}
-            for status in bp.STATUS_COLOURS:
-                tr = self._trace(f"{status} boxes")
-                tr.x, tr.y = boxes.get(status, ([], []))
-        self._note_figure_sent()
-        self.step_label.value = self._step_html(k, parent, new)
-        self.select_node(parent if k > 0 else 0)
+        self._shown_ids = self.view.tree(tree, self._pos, upto)
+        self.view.step(s, tree, self._pos, upto, [parent, *new], self.result)
+        self.step_label.value = step_html(s, tree, self._steps, k, parent, new)
+        self.select_node(parent)
 
     def _draw_selection(self) -> None:
-        tree, i = self.tree, self.selected
-        s = self.surrogate
-        with self.figure.batch_update():
-            sel, box = self._trace("selected"), self._trace("selected box")
-            if tree is None or i < 0:
-                sel.x, sel.y, box.x, box.y = [], [], [], []
-            else:
-                node = tree.nodes[i]
-                if i in self._pos:
-                    sel.x, sel.y = [self._pos[i][0]], [-self._pos[i][1]]
-                else:
-                    sel.x, sel.y = [], []
-                if s.network.input_size == 2:
-                    box.x, box.y = bp.box_outline(node.lower, node.upper)
-                    box.fill = "toself"
-                else:
-                    span = np.where(s.upper > s.lower, s.upper - s.lower, 1.0)
-                    a, b = (node.lower - s.lower) / span, (node.upper - s.lower) / span
-                    xs, ys = [], []
-                    for d in range(s.network.input_size):
-                        xs += [float(a[d]), float(b[d]), None]
-                        ys += [d, d, None]
-                    box.x, box.y = xs, ys
-                    box.fill = "none"
-        self._note_figure_sent()
+        """The selected node's marker, its box and the info panel."""
+        tree, i, s = self.tree, self.selected, self.surrogate
+        self.view.selection(s, tree, self._pos, i)
+        shown = tree is not None and i >= 0
+        self.info.value = info_html(s, tree, tree.nodes[i], self.result) if shown else ""
 
-    def _step_html(self, k: int, parent: int, new: list[int]) -> str:
+    def _render_status(self, error: BaseException | None = None) -> None:
+        """The status line (of the ``error`` that just happened, where one is given)."""
+        if error is not None:
+            self.error, self.state = error, "error"
+        self.controls.render(self.state, self.error, self.result, IDLE, self._done_html)
+
+    def _done_html(self, res: InversionResult) -> str:
         tree = self.tree
-        last = len(self._steps) - 1
-        head = f"<b class='nsm-step-now' data-step='{k}'>step {k} of {last}</b>"
-        if k == 0:
-            root = tree.nodes[0]
-            return f"{head}: the root box bounded, bound {_fmt(root.bound)}"
-        p = tree.nodes[parent]
-        name = self.surrogate.input_names[p.split_dim] if p.split_dim >= 0 else "?"
-        status = bp.statuses_at(tree, self._steps[k])
-        kids = ", ".join(f"node {i} ({status[i]}, bound {_fmt(tree[i].bound)})" for i in new)
-        return (
-            f"{head}: node {parent} split along {html.escape(name)} at "
-            f"{_fmt(p.split_value, '.4g')} into {kids}"
-        )
-
-    def _info_html(self, node: Any) -> str:
-        s = self.surrogate
-        net = s.network
-        total = int(net.num_relus)
-        rows = "".join(
-            f"<tr><td>{html.escape(name)}</td><td>[{node.lower[d]:.6g}, {node.upper[d]:.6g}]"
-            f"</td><td>{'–' if node.best_x is None else f'{node.best_x[d]:.6g}'}</td></tr>"
-            for d, name in enumerate(s.input_names)
-        )
-        if node.split_dim >= 0:
-            split = (
-                f"split along {html.escape(s.input_names[node.split_dim])} at "
-                f"{node.split_value:.6g} into nodes "
-                + ", ".join(str(c.id) for c in self.tree.children(node.id))
-            )
-        else:
-            split = "not split"
-        gap = ""
-        res = self.result
-        if res is not None and np.isfinite(res.objective):
-            margin = _fmt(node.bound - res.objective, ".3g")
-            gap = f" (incumbent {_fmt(res.objective)}, bound − incumbent {margin})"
-        path = " → ".join(str(n.id) for n in self.tree.path(node.id))
-        return (
-            f"<div class='nsm-node-info' data-node='{node.id}'>"
-            f"<b>node {node.id}</b> · status <b>{node.status}</b> · depth {node.depth}"
-            f" · path {path}<br>"
-            f"bound β = <b class='nsm-node-bound'>{node.bound:.6g}</b>{gap}"
-            f" · best value {_fmt(node.best_value)}"
-            f" · bounded at {node.seconds:.3f} s<br>"
-            f"ReLUs: <b>{node.unstable}</b> unstable, <b>{total - node.unstable}</b> stable"
-            f" of {total} · {split}"
-            "<table style='border-collapse:collapse;margin-top:4px' cellpadding='3'>"
-            f"<tr><th>input</th><th>box</th><th>best x in the box</th></tr>{rows}</table></div>"
-        )
-
-    def _idle_html(self) -> str:
-        return "pick a target and press <b>Run</b>; then step through the tree and click its nodes"
-
-    def _done_html(self, res: InversionResult, color: str, word: str) -> str:
         counts = (
-            ""
-            if self.tree is None
-            else ", ".join(f"{k} {v}" for k, v in self.tree.counts().items() if v)
+            "" if tree is None else ", ".join(f"{k} {v}" for k, v in tree.counts().items() if v)
         )
         design = "no design found" if res.x is None else "design kept"
         return (
-            f"<span class='nsm-state' data-state='done' data-status='{res.status}'>"
-            f"<b style='color:{color}'>{html.escape(res.status)}</b></span>"
-            f" ({html.escape(word)}) · {_done_numbers(res)}"
-            f" · <span class='nsm-nodes'>{res.nodes} nodes</span> ({counts}) · {design}"
+            f"{done_html(res)} · <span class='nsm-nodes'>{res.nodes} nodes</span> ({counts})"
+            f" · {design}"
         )
-
-    # ------------------------------------------------------------------------------------------
-    # callbacks (widget thread)
-    # ------------------------------------------------------------------------------------------
-    @traitlets.observe("running")
-    def _on_running(self, change: dict) -> None:
-        busy = bool(change["new"])
-        self.run_button.disabled = busy
-        self.stop_button.disabled = not busy
-        for c in (self.surrogate_picker, self.preset_picker, self.seed_box, self.reset_button):
-            c.disabled = busy
-        self.time_limit_slider.disabled = busy
-        self._enable_steps()
-
-    def _on_step_slider(self, change: dict) -> None:
-        if self._syncing:
-            return
-        self.step = int(change["new"])
-        self._draw_step()
-
-    def _on_node_box(self, change: dict) -> None:
-        if self._syncing or self.tree is None:
-            return
-        try:
-            self.select_node(int(change["new"]))
-        except ValueError:
-            pass

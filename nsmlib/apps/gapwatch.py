@@ -4,12 +4,12 @@ Pick a shipped surrogate and a target (flat gray levels for reflectance surrogat
 surrogate's own prediction at a seeded random design, or that prediction perturbed out of
 reach), a mode and a time limit, press *Start*.  The solve runs off the widget thread through
 :meth:`nsmlib.problem.InverseProblem.start`; its progress events
-(:class:`~nsmlib.solvers.highs.TracePoint`) grow the incumbent and bound curves live, with
+(:class:`~nsmlib.result.TracePoint`) grow the incumbent and bound curves live, with
 every improving incumbent marked by who found it: HiGHS's own search (``milp``) or a
 neural-adjoint design handed to HiGHS during the solve (``adjoint``, the hybrid of
-:mod:`nsmlib.hybrid`).  *Stop* interrupts the solver; the best design so far is kept, with its
-bound and gap.  The finished (or stopped) solve shows the design in its box and the target
-against the re-simulated prediction.
+:mod:`nsmlib.methods.hybrid`).  *Stop* interrupts the solver; the best design so far is kept,
+with its bound and gap.  The finished (or stopped) solve shows the design in its box and the
+target against the re-simulated prediction.
 
 Modes: ``milp`` (HiGHS alone, ``method="milp"``), ``hybrid`` (HiGHS fed by the neural adjoint
 running in a second process) and, where :data:`nsmlib.problem.METHODS` has it, ``bab``
@@ -36,23 +36,15 @@ import traitlets
 
 from nsmlib import problem as problem_module
 from nsmlib import surrogates
-from nsmlib.apps._figure import FigureMixin
+from nsmlib.apps._figure import AppBox, Dashboard
 from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
 from nsmlib.apps._presets import NOISE as NOISE
-from nsmlib.apps._presets import PresetMixin
-from nsmlib.apps._runner import REDRAW_S, BackgroundRunMixin, _done_numbers
-from nsmlib.apps._settings import (
-    FIG_HEIGHT,
-    FIG_WIDTH,
-    _fmt,
-    _fmt_gap,
-    _row,
-)
-from nsmlib.apps._targets import TargetMixin
+from nsmlib.apps._presets import SurrogatePicker
+from nsmlib.apps._runner import REDRAW_S, BackgroundRun, RunControls, done_html, live_html
+from nsmlib.apps._settings import Part, _row, design_table
 from nsmlib.plots import hybrid as hp
 from nsmlib.problem import InverseProblem
-from nsmlib.result import InversionResult
-from nsmlib.solvers.highs import TracePoint, relative_gap
+from nsmlib.result import InversionResult, TracePoint
 
 __all__ = ["GRAY_LEVELS", "MODES", "REDRAW_S", "GapWatchApp", "available_modes"]
 
@@ -64,6 +56,7 @@ MODES: dict[str, tuple[str, dict[str, Any]]] = {
 }
 #: incumbent sources with a marker trace in the gap panel
 SOURCES = ("milp", "adjoint", "bab", "gradient", "polish")
+IDLE = "pick a mode and press <b>Start</b> to watch the incumbent and the bound close in"
 
 
 def available_modes() -> list[str]:
@@ -71,7 +64,7 @@ def available_modes() -> list[str]:
     return [m for m, (_, opts) in MODES.items() if opts["method"] in problem_module.METHODS]
 
 
-class GapWatchApp(BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, traitlets.HasTraits):
+class GapWatchApp(traitlets.HasTraits):
     """Start a solve and watch its incumbent and bound; the widget is :attr:`widget`.
 
     Parameters
@@ -84,7 +77,7 @@ class GapWatchApp(BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, tra
         Initial mode, one of :func:`available_modes`.
     preset
         Initial target preset (default: the middle gray for reflectance surrogates, else
-        ``reachable``); see :meth:`presets`.
+        ``reachable``); see ``picker.presets()``.
     seed
         Seed of the random presets.
     threads
@@ -99,16 +92,16 @@ class GapWatchApp(BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, tra
     mode : str
         Trait, the selected mode (linked to the toggle).
     running : bool
-        Trait, true while a solve runs.
+        Trait, true while a solve runs (follows ``runner.running``).
     state : str
         Trait, ``"idle"``, ``"running"``, ``"done"`` or ``"error"``.
     result : InversionResult or None
         The last finished (or stopped) solve.
-    updates : int
-        Live redraws of the running (or last) solve.
+    runner, picker, controls, dashboard
+        The app's parts (:class:`~nsmlib.apps._runner.BackgroundRun`,
+        :class:`~nsmlib.apps._presets.SurrogatePicker`,
+        :class:`~nsmlib.apps._runner.RunControls`, :class:`~nsmlib.apps._figure.Dashboard`).
     """
-
-    _ticker_name = "nsm-gapwatch"
 
     mode = traitlets.Unicode("milp")
     running = traitlets.Bool(False)
@@ -139,125 +132,98 @@ class GapWatchApp(BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, tra
             raise ValueError(f"unknown mode {mode!r}; choose one of {modes}")
         self.threads = threads
         self.bounds_method = bounds
-        self._defaults = {
-            "surrogate": surrogate,
-            "time_limit": float(time_limit),
-            "mode": mode,
-            "preset": preset,
-            "seed": int(seed),
-            "gradient_start": bool(gradient_start),
-        }
-        self._init_runner(time_limit)
-        self._run_mode = mode
-        self._syncing = False
-        self.preset_design: np.ndarray | None = None
-        self.sliders: list = []  # TargetMixin's; this app sets targets by preset only
+        self._defaults = {"surrogate": surrogate, "time_limit": float(time_limit), "mode": mode}
+        self._defaults.update(preset=preset, seed=int(seed), gradient_start=bool(gradient_start))
+        self.error: BaseException | None = None
         self._target = np.zeros(0)
-        self._build_widgets(names, modes)
-        self.mode = mode
-        self.select_surrogate(surrogate, preset=preset)
-
-    # ------------------------------------------------------------------------------------------
-    # widgets
-    # ------------------------------------------------------------------------------------------
-    def _build_widgets(self, names: list[str], modes: list[str]) -> None:
-        d = self._defaults
-        self._build_preset_widgets(names)
+        self._run = {"mode": mode, "time_limit": float(time_limit)}
+        self.runner = BackgroundRun(
+            self._draw_live, self._finish, self._render_status, name="nsm-gapwatch"
+        )
+        traitlets.dlink((self.runner, "running"), (self, "running"))
+        self.picker = p = SurrogatePicker(
+            names,
+            ("gray", "reachable", "unreachable"),
+            default=f"gray-{GRAY_LEVELS[1]:g}",
+            seed=seed,
+            on_target=self._on_target,
+            on_error=self._render_status,
+            guard=self.runner.require_idle,
+        )
+        self.controls = c = RunControls(self.runner, "Start", self.run, self.reset, time_limit)
         self.mode_toggle = w.ToggleButtons(
             options=[(MODES[m][0], m) for m in modes],
-            value=d["mode"],
+            value=mode,
             description="Mode",
             style={"button_width": "auto"},
         )
         self.mode_toggle.add_class("nsm-mode")
         self.gradient_box = w.Checkbox(
-            value=d["gradient_start"], description="gradient start", indent=False
+            value=bool(gradient_start), description="gradient start", indent=False
         )
         self.gradient_box.add_class("nsm-gradient-start")
-        self.start_button = w.Button(description="Start", button_style="primary", icon="play")
-        self.start_button.add_class("nsm-start")
-        self.stop_button = w.Button(
-            description="Stop",
-            button_style="danger",
-            icon="stop",
-            disabled=True,
-            tooltip="stop the solver; the best design so far is kept",
-        )
-        self.stop_button.add_class("nsm-stop")
-        self.reset_button = w.Button(description="Reset", icon="undo")
-        self.reset_button.add_class("nsm-reset")
-        self.status = w.HTML(layout=w.Layout(margin="6px 0 6px 0", min_height="24px"))
-        self.status.add_class("nsm-status")
-        self.figure_rebuilds = 0
-        self.figure = self._new_figure()
-        self._figure_box = w.Box([self.figure])
+        c.lock(*p.controls, self.mode_toggle, self.gradient_box)
+        traitlets.link((self, "mode"), (self.mode_toggle, "value"))
+        self.dashboard = Dashboard(sources=SOURCES)
         self.details = w.HTML(layout=w.Layout(margin="0 0 0 8px"))
         self.details.add_class("nsm-details")
-
-        self.mode_toggle.observe(self._on_toggle, names="value")
-        self.start_button.on_click(lambda _b: self.run(blocking=False))
-        self.stop_button.on_click(lambda _b: self.stop())
-        self.reset_button.on_click(lambda _b: self.reset())
-        self._root = w.VBox(
+        self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
+        self.description = p.description
+        self.start_button, self.stop_button, self.reset_button = c.buttons
+        self.time_limit_slider, self.status = c.time_limit_slider, c.status
+        self.widget = AppBox(
             [
-                w.HBox([self.surrogate_picker, self.description], layout=_row()),
-                w.HBox([self.preset_picker, self.seed_box], layout=_row()),
+                *p.rows(hint=False),
                 w.HBox([self.mode_toggle, self.gradient_box], layout=_row()),
-                w.HBox(
-                    [
-                        self.start_button,
-                        self.stop_button,
-                        self.reset_button,
-                        self.time_limit_slider,
-                    ],
-                    layout=_row(margin="8px 0 0 0"),
-                ),
-                self.status,
-                self._figure_box,
+                c.row(),
+                c.status,
+                self.dashboard.watch.box,
                 self.details,
             ],
-            layout=w.Layout(width="100%"),
+            self.dashboard.watch,
+            "nsm-gapwatch-app",
         )
-        self._root.add_class("nsm-gapwatch-app")
+        p.select(surrogate, preset=preset)
 
-    def _new_figure(self, source: Any = None) -> Any:
-        """The one FigureWidget: the inversion dashboard plus one marker trace per source."""
-        import plotly.graph_objects as go
-
-        if source is None:
-            fig = hp.gapwatch_dashboard(
-                widget=True, sources=SOURCES, width=FIG_WIDTH, height=FIG_HEIGHT
-            )
-        else:
-            fig = go.FigureWidget(data=list(source.data), layout=source.layout)
-        fig.add_class("nsm-figure")
-        self._trace_index = {tr.name: i for i, tr in enumerate(fig.data)}
-        self._fig_ack_id = -1
-        self._fig_unacked_since = None
-        fig.observe(self._on_figure_ack, names="_js2py_traceDeltas")
-        return fig
+    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
+        return self.widget._repr_mimebundle_(**kwargs)
 
     # ------------------------------------------------------------------------------------------
     # surrogate, target, mode
     # ------------------------------------------------------------------------------------------
-    @property
-    def gradient_start(self) -> bool:
-        return bool(self.gradient_box.value)
+    figure = Part("dashboard", "figure", "The app's FigureWidget (dashboard and sources).")
+    surrogate = Part("picker", "surrogate", "The selected surrogate.")
+    preset_design = Part("picker", "preset_design", "The design behind a reachable target.")
+    time_limit = Part("controls", "time_limit", "The time limit in seconds.", settable=True)
+    gradient_start = Part("gradient_box", "value", "Start from the gradient design.", True)
 
-    @gradient_start.setter
-    def gradient_start(self, value: bool) -> None:
-        self.gradient_box.value = bool(value)
+    @property
+    def target(self) -> np.ndarray:
+        """The current target (a copy)."""
+        return self._target.copy()
+
+    #: ``select_surrogate(name, preset=None)``: select a surrogate, apply a preset (default: its
+    #: default preset)
+    select_surrogate = Part("picker", "select", "Select a surrogate and apply a preset.")
+    #: ``set_target_preset(name, seed=None)``: apply a preset (``gray-0.45``, ``reachable``,
+    #: ``unreachable``); returns the target
+    set_target_preset = Part("picker", "apply", "Apply a target preset; returns the target.")
 
     def set_target(self, values: Any) -> None:
         """Set a target by hand (one value per output)."""
-        v = self._checked_target(values)
-        self.preset_design = None
-        self._set_target(v)
+        v = self.picker.check(values)
+        self.picker.mark_custom()
+        self._on_target(v, False)
 
-    def _set_target(self, values: np.ndarray) -> None:
-        self._target = np.array(values, dtype=np.float64)
+    def _on_target(self, target: np.ndarray, new_surrogate: bool) -> None:
+        p = self.picker
+        if new_surrogate:
+            self.error, self.state = None, "idle"
+        self._target = np.array(target, dtype=np.float64)
         self.result = None
-        self._reset_result_figures()
+        self.dashboard.reset(p.surrogate, p.output_axis, self._target, p.preset_design)
+        self.details.value = ""
+        self._render_status()
 
     @traitlets.validate("mode")
     def _check_mode(self, proposal: dict) -> str:
@@ -266,17 +232,8 @@ class GapWatchApp(BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, tra
             raise traitlets.TraitError(f"unknown mode {proposal['value']!r}; choose one of {modes}")
         return proposal["value"]
 
-    @traitlets.observe("mode")
-    def _on_mode(self, change: dict) -> None:
-        if self.mode_toggle.value != change["new"]:
-            self.mode_toggle.value = change["new"]
-
-    def _on_toggle(self, change: dict) -> None:
-        if self.mode != change["new"]:
-            self.mode = change["new"]
-
     def solve_options(self) -> dict[str, Any]:
-        """What :meth:`run` passes to :meth:`InverseProblem.start` in the current mode."""
+        """What :meth:`run` passes to :meth:`InverseProblem.solve` in the current mode."""
         opts = dict(MODES[self.mode][1])
         opts.update(
             time_limit=self.time_limit,
@@ -288,77 +245,68 @@ class GapWatchApp(BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, tra
     # ------------------------------------------------------------------------------------------
     # running
     # ------------------------------------------------------------------------------------------
-    def _problem(self) -> InverseProblem:
-        s = self.surrogate
-        return InverseProblem(
-            s.network,
+    trace = Part("runner", "trace", "Progress events of the running (or last) solve.")
+    updates = Part("runner", "updates", "Live redraws of the running (or last) solve.")
+
+    def run(self, blocking: bool = False) -> InversionResult | None:
+        """Start a solve of the current target in the current mode; with ``blocking`` wait for
+        its result (``None`` if it failed: see :attr:`error`)."""
+        self.runner.require_idle()
+        s, target, opts, bounds = (
+            self.surrogate,
             self.target,
-            s.lower,
-            s.upper,
-            bounds=self.bounds_method,
-            **s.design_constraints(),
+            self.solve_options(),
+            self.bounds_method,
         )
 
-    def _clear_run_view(self) -> None:
-        self._run_mode = self.mode
-        self._clear_prediction()
-        self._draw_design(None)
+        def solve(**run: Any) -> InversionResult:
+            cons = s.design_constraints()
+            problem = InverseProblem(s.network, target, s.lower, s.upper, bounds=bounds, **cons)
+            return problem.solve(**opts, **run)
+
+        self._run = {"mode": self.mode, "time_limit": opts["time_limit"]}
+        self.result, self.error, self.state = None, None, "running"
+        self.dashboard.clear_prediction()
+        self.dashboard.draw_design(s, None, self.preset_design)
         self.details.value = ""
+        self.runner.start(solve)
+        return self.runner.wait() if blocking else None
+
+    stop = Part(
+        "controls", "stop", "Ask the running solve to stop; the best design so far is kept."
+    )
+    wait = Part("runner", "wait", "``wait(timeout=None)``: the result once the solve ended.")
 
     def reset(self) -> None:
         """Stop any solve and restore the defaults."""
-        if self.running:
-            self.stop()
-            self.wait(timeout=60)
+        self.controls.halt()
         d = self._defaults
         self.time_limit = d["time_limit"]
         self.gradient_start = d["gradient_start"]
         self.mode = d["mode"]
-        self._syncing = True
-        try:
-            self.seed_box.value = d["seed"]
-        finally:
-            self._syncing = False
-        self.select_surrogate(d["surrogate"], preset=d["preset"])
+        self.picker.select(d["surrogate"], preset=d["preset"], seed=d["seed"])
 
     # ------------------------------------------------------------------------------------------
     # rendering
     # ------------------------------------------------------------------------------------------
-    def _draw_gap(self, trace: list[TracePoint], until: float | None = None) -> None:
-        """The incumbent and bound curves and the improving incumbents by source."""
-        super()._draw_gap(trace, until=until)
-        marks = hp.incumbents_by_source(trace)
-        with self.figure.batch_update():
-            for source in SOURCES:
-                tr = self._trace(hp.marker_name(source))
-                d = marks.get(source, {"x": [], "y": []})
-                tr.x, tr.y = d["x"], d["y"]
-        self._note_figure_sent()
-
     def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
-        self._draw_gap(trace, until=elapsed)
-
-    def _live_status(
-        self, trace: list[TracePoint], elapsed: float, inc: float, bnd: float, nodes: int
-    ) -> str:
-        if self._stopping:
+        self.dashboard.draw_gap(trace, until=elapsed)
+        if self.runner.stopping:
             stage = "stopping at the solver's next checkpoint…"
         elif not trace:
             stage = "bounds and model…"
-        elif not np.isfinite(inc):
+        elif not any(np.isfinite(p.incumbent) for p in trace):
             stage = "searching for a first design…"
         else:
             stage = "branch and bound…"
-        return (
-            f"<span class='nsm-state' data-state='running' data-updates='{self.updates}'>"
-            "<b style='color:#1f77b4'>running</b></span>"
-            f" · {html.escape(MODES[self._run_mode][0])}"
-            f" · {elapsed:.1f} s of {self._run_limit:.0f} s · incumbent {_fmt(inc)}"
-            f" · bound {_fmt(bnd)} · gap {_fmt_gap(relative_gap(inc, bnd))}"
-            f" · nodes {nodes} · {self._sources_text(trace)}"
-            f" · <span class='nsm-updates'>update {self.updates}</span>"
-            f" · <span style='color:#666'>{stage}</span>"
+        u = self.runner.updates
+        extra = (
+            f" · {html.escape(MODES[self._run['mode']][0])}"
+            f" · nodes {max((p.nodes for p in trace), default=0)} · {self._sources_text(trace)}"
+            f" · <span class='nsm-updates'>update {u}</span>"
         )
+        limit = self._run["time_limit"]
+        self.controls.show(live_html("running", trace, elapsed, limit, stage, extra, updates=u))
 
     @staticmethod
     def _sources_text(trace: list[TracePoint]) -> str:
@@ -367,62 +315,30 @@ class GapWatchApp(BackgroundRunMixin, PresetMixin, TargetMixin, FigureMixin, tra
             return "no design yet"
         return "incumbents: " + ", ".join(f"{s} {len(d['x'])}" for s, d in marks.items())
 
-    def _show_result(self, res: InversionResult) -> None:
-        self._draw_gap(res.trace, until=res.seconds)
-        if res.x is not None:
-            self._draw_prediction(res)
-        self._draw_design(res.x)
+    def _finish(self, res: InversionResult) -> None:
+        self.dashboard.show(res, self.surrogate, self.picker.output_axis, self.preset_design)
         self.details.value = self._details_html(res)
-        self.result = res
-        self.state = "done"
+        self.result, self.state = res, "done"
         self._render_status()
 
-    def _idle_html(self) -> str:
-        return "pick a mode and press <b>Start</b> to watch the incumbent and the bound close in"
+    def _render_status(self, error: BaseException | None = None) -> None:
+        """The status line (of the ``error`` that just happened, where one is given)."""
+        if error is not None:
+            self.error, self.state = error, "error"
+        self.controls.render(self.state, self.error, self.result, IDLE, self._done_html)
 
-    def _done_html(self, res: InversionResult, color: str, word: str) -> str:
+    def _done_html(self, res: InversionResult) -> str:
         nodes = max((p.nodes for p in res.trace), default=0)
         design = "no design found" if res.x is None else "design kept"
+        u = self.runner.updates
         return (
-            f"<span class='nsm-state' data-state='done' data-status='{res.status}' "
-            f"data-updates='{self.updates}'>"
-            f"<b style='color:{color}'>{html.escape(res.status)}</b></span>"
-            f" ({html.escape(word)}) · {html.escape(MODES[self._run_mode][0])}"
-            f" · {_done_numbers(res)}"
+            f"{done_html(res, updates=u)} · {html.escape(MODES[self._run['mode']][0])}"
             f" · nodes {nodes} · {self._sources_text(res.trace)} · {design}"
-            f" · <span class='nsm-updates'>update {self.updates}</span>"
+            f" · <span class='nsm-updates'>update {u}</span>"
         )
 
     def _details_html(self, res: InversionResult) -> str:
-        s = self.surrogate
         if res.x is None:
             return "<i>no design: the solve ended before any incumbent</i>"
-        rows = "".join(
-            f"<tr><td>{html.escape(n)}</td><td><b>{res.x[i]:.6g}</b></td>"
-            f"<td>[{s.lower[i]:g}, {s.upper[i]:g}]</td></tr>"
-            for i, n in enumerate(s.input_names)
-        )
-        return (
-            "<table style='border-collapse:collapse' cellpadding='3'>"
-            f"<tr><th>input</th><th>design</th><th>box</th></tr>{rows}</table>"
-            f"<div style='color:#555;margin-top:6px;font-size:90%'>method {res.method} · "
-            f"{html.escape(res.message or '')}</div>"
-        )
-
-    # ------------------------------------------------------------------------------------------
-    # callbacks (widget thread)
-    # ------------------------------------------------------------------------------------------
-    @traitlets.observe("running")
-    def _on_running(self, change: dict) -> None:
-        busy = bool(change["new"])
-        self.start_button.disabled = busy
-        self.stop_button.disabled = not busy
-        for c in (
-            self.surrogate_picker,
-            self.preset_picker,
-            self.seed_box,
-            self.mode_toggle,
-            self.gradient_box,
-            self.time_limit_slider,
-        ):
-            c.disabled = busy
+        note = f"method {res.method} · {html.escape(res.message or '')}"
+        return design_table(self.surrogate, res.x, note=note)

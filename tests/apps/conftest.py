@@ -21,6 +21,9 @@ open_app        (function) ``open_app("01-inversion.ipynb", ready=".sel")``
                            loads a notebook, waits until voila has executed it
                            and its widgets are rendered, fails with the Python
                            traceback if a cell raised, and returns the page.
+app_page        (function) :class:`AppPage` on ``page``: the app figure's traces as the
+                           browser draws them, its status line's state, waits on both,
+                           and a full-page screenshot.
 
 Environment knobs: ``NSM_CHROMIUM`` (browser binary, default /usr/bin/chromium),
 ``NSM_VOILA_TIMEOUT`` (seconds to wait for a notebook to execute + render,
@@ -320,3 +323,102 @@ def open_app(page, voila_server):
         return wait_for_voila(page, ready=ready, timeout_s=timeout_s)
 
     return _open
+
+
+# --------------------------------------------------------------------------
+# the app's figure and status line, read in the page
+# --------------------------------------------------------------------------
+
+#: JS: the plotly graph div of the app's FigureWidget (``.nsm-figure``), or null
+GRAPH_JS = """() => {
+    const root = document.querySelector('.nsm-figure');
+    if (!root) return null;
+    return root.classList.contains('js-plotly-plot') ? root
+         : root.querySelector('.js-plotly-plot');
+}"""
+
+#: JS: the traces ({name, x, y}) of the app's figure, or null
+TRACES_JS = f"""() => {{
+    const gd = ({GRAPH_JS})();
+    if (!gd || !gd.data) return null;
+    return gd.data.map(t => ({{
+        name: t.name,
+        x: Array.from(t.x || []),
+        y: Array.from(t.y || []),
+    }}));
+}}"""
+
+#: JS: the status line's state ({state, status, updates}), or null
+STATE_JS = """() => {
+    const s = document.querySelector('.nsm-status .nsm-state');
+    return s ? {state: s.dataset.state, status: s.dataset.status || null,
+                updates: parseInt(s.dataset.updates || '0')} : null;
+}"""
+
+
+class AppPage:
+    """The app on a page: its figure's traces and its status line, waited for in the page."""
+
+    def __init__(self, page) -> None:
+        self.page = page
+
+    def traces(self) -> dict:
+        """``{name: {name, x, y}}`` of the figure's traces as the browser draws them."""
+        data = self.page.evaluate(TRACES_JS)
+        return {} if data is None else {t["name"]: t for t in data}
+
+    def wait_traces(self, predicate_js: str, timeout_ms: int = 60_000) -> dict:
+        """Wait until ``predicate_js`` (JS taking ``{name: trace}``) holds for the figure."""
+        self.page.wait_for_function(
+            f"""() => {{ const d = ({TRACES_JS})();
+                        if (!d) return false;
+                        const t = Object.fromEntries(d.map(tr => [tr.name, tr]));
+                        return ({predicate_js})(t); }}""",
+            timeout=timeout_ms,
+        )
+        return self.traces()
+
+    def on_graph(self, js: str, arg=None):
+        """Evaluate ``js``, a JS function of the figure's graph div and ``arg``."""
+        return self.page.evaluate(f"(arg) => ({js})(({GRAPH_JS})(), arg)", arg)
+
+    def wait_graph(self, predicate_js: str, arg=None, timeout_ms: int = ACTION_TIMEOUT_MS):
+        """Wait until ``predicate_js`` (JS taking the graph div and ``arg``) holds."""
+        self.page.wait_for_function(
+            f"(arg) => {{ const gd = ({GRAPH_JS})(); return !!gd && ({predicate_js})(gd, arg); }}",
+            arg=arg,
+            timeout=timeout_ms,
+        )
+
+    def state(self) -> dict | None:
+        return self.page.evaluate(STATE_JS)
+
+    def wait_state(self, predicate_js: str, timeout_ms: int) -> dict:
+        """Wait until ``predicate_js`` (JS taking ``{state, status, updates}``) holds."""
+        self.page.wait_for_function(
+            f"() => {{ const s = ({STATE_JS})(); return !!s && ({predicate_js})(s); }}",
+            timeout=timeout_ms,
+        )
+        return self.state()
+
+    def wait_buttons_idle(self, run: str, timeout_ms: int = 10_000) -> None:
+        """Wait until the run button (CSS selector ``run``) is enabled and Stop disabled."""
+        self.page.wait_for_function(
+            "(run) => !document.querySelector(run).disabled"
+            " && document.querySelector('.nsm-stop').disabled",
+            arg=run,
+            timeout=timeout_ms,
+        )
+
+    def screenshot(self, env: str, height: int) -> None:
+        """A full-page screenshot at ``$env`` (default ``/tmp/<app>.png``), ``height`` px tall."""
+        default = f"/tmp/{env.removeprefix('NSM_').removesuffix('_SCREENSHOT').lower()}.png"
+        self.page.set_viewport_size({"width": 1280, "height": height})
+        self.page.wait_for_timeout(500)  # voila scrolls inside the page
+        self.page.screenshot(path=os.environ.get(env, default), full_page=True)
+
+
+@pytest.fixture
+def app_page(page) -> AppPage:
+    """:class:`AppPage` on ``page``."""
+    return AppPage(page)

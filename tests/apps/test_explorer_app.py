@@ -10,38 +10,33 @@ FigureWidget) and reads the root's box back from the info panel.  A screenshot g
 
 from __future__ import annotations
 
-import os
 import re
 
 NOTEBOOK = "04-branching-explorer.ipynb"
 RUN_TIMEOUT_MS = 90_000
-SCREENSHOT = os.environ.get("NSM_APP4_SCREENSHOT", "/tmp/app4.png")
 
-_GD_JS = """() => {
-    const root = document.querySelector('.nsm-figure');
-    if (!root) return null;
-    return root.classList.contains('js-plotly-plot') ? root
-         : root.querySelector('.js-plotly-plot');
-}"""
-
-# JS: the page coordinates of point `i` of the trace named `name`.
-_POINT_XY_JS = f"""([name, i]) => {{
-    const gd = ({_GD_JS})();
+# JS (of the graph div): the page coordinates of point `i` of the trace named `name`.
+_POINT_XY_JS = """(gd, [name, i]) => {
     const k = gd.data.findIndex(t => t.name === name);
     const t = gd.data[k];
     const xa = gd._fullLayout[(t.xaxis || 'x').replace('x', 'xaxis')];
     const ya = gd._fullLayout[(t.yaxis || 'y').replace('y', 'yaxis')];
     const r = gd.querySelector('.main-svg').getBoundingClientRect();
     return [r.left + xa._offset + xa.l2p(t.x[i]), r.top + ya._offset + ya.l2p(t.y[i])];
-}}"""
+}"""
 
-_NODES_JS = f"""() => {{
-    const gd = ({_GD_JS})();
+# JS (of the graph div): the tree's node markers.
+_NODES_JS = """(gd) => {
     if (!gd || !gd.data) return null;
     const t = gd.data.find(t => t.name === 'nodes');
-    return t ? {{n: (t.x || []).length, ids: Array.from(t.customdata || []),
-                 y: Array.from(t.y || [])}} : null;
-}}"""
+    return t ? {n: (t.x || []).length, ids: Array.from(t.customdata || []),
+                y: Array.from(t.y || [])} : null;
+}"""
+
+
+def _drawn(n: int) -> str:
+    """JS predicate (of the graph div): ``n`` nodes drawn."""
+    return f"gd => {{ const d = ({_NODES_JS})(gd); return d && d.n === {n}; }}"
 
 
 def _step(page) -> int:
@@ -52,7 +47,7 @@ def _selected(page) -> int:
     return int(page.locator(".nsm-info .nsm-node-info").first.get_attribute("data-node"))
 
 
-def test_run_step_and_click_a_node(open_app, page, page_errors):
+def test_run_step_and_click_a_node(open_app, page, page_errors, app_page):
     open_app(NOTEBOOK, ready=".nsm-run")
     preset = page.locator(".nsm-preset select").first.evaluate("s => s.selectedOptions[0].text")
     assert (
@@ -70,30 +65,27 @@ def test_run_step_and_click_a_node(open_app, page, page_errors):
     nodes = int(re.search(r"(\d+) nodes", status).group(1))
     assert nodes > 3, status
     # the whole tree is drawn at the last step
-    page.wait_for_function(f"() => {{ const d = ({_NODES_JS})(); return d && d.n === {nodes}; }}")
+    app_page.wait_graph(_drawn(nodes))
     last = _step(page)
     assert last == (nodes - 1) // 2  # the root, then one pair of children per step
 
     # Prev: one step back, fewer nodes drawn, another node selected
     label = page.locator(".nsm-step-label").first.inner_text()
     page.locator(".nsm-prev").first.click()
-    page.wait_for_function(
-        f"() => {{ const d = ({_NODES_JS})(); return d && d.n === {nodes - 2}; }}",
-        timeout=15_000,
-    )
+    app_page.wait_graph(_drawn(nodes - 2), timeout_ms=15_000)
     page.wait_for_function(
         "(s) => document.querySelector('.nsm-step-label').innerText !== s", arg=label
     )
     assert _step(page) == last - 1
     page.locator(".nsm-next").first.click()
-    page.wait_for_function(f"() => {{ const d = ({_NODES_JS})(); return d && d.n === {nodes}; }}")
+    app_page.wait_graph(_drawn(nodes))
     assert _step(page) == last
 
     # click the root's marker (the top of the tree) with the mouse
-    data = page.evaluate(_NODES_JS)
+    data = app_page.on_graph(_NODES_JS)
     root = data["ids"].index(0)
     assert _selected(page) != 0
-    x, y = page.evaluate(_POINT_XY_JS, ["nodes", root])
+    x, y = app_page.on_graph(_POINT_XY_JS, ["nodes", root])
     page.mouse.move(x, y)
     page.wait_for_timeout(300)
     page.mouse.click(x, y)
@@ -102,7 +94,5 @@ def test_run_step_and_click_a_node(open_app, page, page_errors):
     assert "node 0" in info and "bound" in info and "depth 0" in info
     assert info.count("[0, 1]") == 2, info  # the root box of demo-peaks-2 is [0, 1]^2
 
-    page.set_viewport_size({"width": 1280, "height": 1500})
-    page.wait_for_timeout(500)
-    page.screenshot(path=SCREENSHOT, full_page=True)
+    app_page.screenshot("NSM_APP4_SCREENSHOT", 1500)
     assert not page_errors, page_errors

@@ -33,7 +33,7 @@ def test_surrogates_and_presets():
     assert DEMO in explorable() and "spectral-4ink" in explorable()
     assert "spectral-44ink" not in explorable()  # too many inputs for the search
     app = BranchingExplorerApp()
-    assert app.surrogate.name == DEMO and list(app.presets()) == ["reachable", "unreachable"]
+    assert app.surrogate.name == DEMO and list(app.picker.presets()) == ["reachable", "unreachable"]
     t = app.set_target_preset("reachable", seed=3)
     assert np.allclose(app.surrogate.network.forward(app.preset_design), t)
     assert len(_fig(app)["objective"].z) == 120  # the objective under a two-input search
@@ -132,7 +132,7 @@ def test_stop_interrupts_and_keeps_a_design():
             np.isfinite(p.incumbent) for p in app.trace
         ):
             time.sleep(0.1)
-            app._render_live_once()
+            app.runner.redraw()
         assert "data-state='running'" in app.status.value
     finally:
         app.stop()

@@ -54,7 +54,10 @@ def test_mode_toggle_changes_what_runs(app):
 
 def test_presets(app):
     net = app.surrogate.network
-    assert list(app.presets()) == ["reachable", "unreachable"]  # no gray for a non-reflectance
+    assert list(app.picker.presets()) == [
+        "reachable",
+        "unreachable",
+    ]  # no gray for a non-reflectance
     t = app.set_target_preset("reachable", seed=3)
     assert app.preset_design is not None
     assert np.allclose(net.forward(app.preset_design), t)

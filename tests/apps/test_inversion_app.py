@@ -7,7 +7,6 @@ Uses the fixtures of ``tests/apps/conftest.py``.  A screenshot of the solved app
 from __future__ import annotations
 
 import math
-import os
 import re
 
 from nsmlib import surrogates
@@ -15,46 +14,14 @@ from nsmlib import surrogates
 NOTEBOOK = "01-inversion.ipynb"
 DEFAULT = "demo-peaks-2"
 SOLVE_TIMEOUT_MS = 90_000
-SCREENSHOT = os.environ.get("NSM_APP1_SCREENSHOT", "/tmp/app1.png")
-
-# JS: the traces ({name, x, y}) of the plotly graph div of the app's FigureWidget.
-_FIG_DATA_JS = """() => {
-    const root = document.querySelector('.nsm-figure');
-    if (!root) return null;
-    const gd = root.classList.contains('js-plotly-plot') ? root
-             : root.querySelector('.js-plotly-plot');
-    if (!gd || !gd.data) return null;
-    return gd.data.map(t => ({
-        name: t.name,
-        x: Array.from(t.x || []),
-        y: Array.from(t.y || []),
-    }));
-}"""
 
 
-def _traces(page) -> dict:
-    data = page.evaluate(_FIG_DATA_JS)
-    return {} if data is None else {t["name"]: t for t in data}
-
-
-def _wait_traces(page, predicate_js: str, timeout_ms: int = 60_000) -> dict:
-    """Wait until ``predicate_js`` (JS taking ``{name: trace}``) holds for the figure."""
-    page.wait_for_function(
-        f"""() => {{ const d = ({_FIG_DATA_JS})();
-                    if (!d) return false;
-                    const t = Object.fromEntries(d.map(tr => [tr.name, tr]));
-                    return ({predicate_js})(t); }}""",
-        timeout=timeout_ms,
-    )
-    return _traces(page)
-
-
-def test_solve_certifies_then_switch_surrogate(open_app, page, page_errors):
+def test_solve_certifies_then_switch_surrogate(open_app, page, page_errors, app_page):
     """Solve the default target, read the certificate and the figure, switch surrogate."""
     open_app(NOTEBOOK, ready=".nsm-solve")
     n_out = surrogates.load(DEFAULT).network.output_size
     # the target curve is drawn before solving; no prediction yet
-    traces = _wait_traces(page, f"t => t.target && t.target.y.length === {n_out}")
+    traces = app_page.wait_traces(f"t => t.target && t.target.y.length === {n_out}")
     assert page.locator(".nsm-target-slider").count() == n_out
     assert len(traces["prediction F(x)"]["y"]) == 0
 
@@ -71,8 +38,8 @@ def test_solve_certifies_then_switch_surrogate(open_app, page, page_errors):
     # the default target (a simulated design on demo-peaks-2) certifies in seconds
     assert status == "optimal" and gap == 0.0, text
 
-    traces = _wait_traces(
-        page, f"t => t['prediction F(x)'] && t['prediction F(x)'].y.length === {n_out}", 15_000
+    traces = app_page.wait_traces(
+        f"t => t['prediction F(x)'] && t['prediction F(x)'].y.length === {n_out}", 15_000
     )
     pred = traces["prediction F(x)"]["y"]
     assert all(math.isfinite(v) for v in pred)
@@ -80,21 +47,15 @@ def test_solve_certifies_then_switch_surrogate(open_app, page, page_errors):
     assert len(traces["design"]["y"]) == surrogates.load(DEFAULT).network.input_size
 
     # buttons back to idle
-    page.wait_for_function(
-        "() => !document.querySelector('.nsm-solve').disabled"
-        " && document.querySelector('.nsm-stop').disabled",
-        timeout=10_000,
-    )
-    page.set_viewport_size({"width": 1280, "height": 1500})  # voila scrolls inside the page
-    page.wait_for_timeout(500)
-    page.screenshot(path=SCREENSHOT, full_page=True)
+    app_page.wait_buttons_idle(".nsm-solve")
+    app_page.screenshot("NSM_APP1_SCREENSHOT", 1500)
     assert not page_errors, page_errors
 
     # same page (a voila page costs a kernel start): switch the surrogate
-    _check_switch_surrogate(page)
+    _check_switch_surrogate(page, app_page)
 
 
-def _check_switch_surrogate(page) -> None:
+def _check_switch_surrogate(page, app_page) -> None:
     """Picking another surrogate rebuilds the sliders and the design panel."""
     names = surrogates.names()
     if len(names) < 2:
@@ -120,8 +81,7 @@ def _check_switch_surrogate(page) -> None:
         arg=s.network.output_size,
         timeout=30_000,
     )
-    _wait_traces(
-        page,
+    app_page.wait_traces(
         f"t => t.target.y.length === {s.network.output_size}"
         f" && t.box.x.length === {s.network.input_size}",
         30_000,

@@ -6,6 +6,7 @@ import math
 import re
 import time
 
+import ipywidgets
 import numpy as np
 import plotly.graph_objects as go
 import pytest
@@ -13,7 +14,7 @@ import pytest
 from nsmlib import surrogates
 from nsmlib.apps.inversion import PRESETS, InversionApp
 from nsmlib.plots import results as rp
-from nsmlib.solvers.highs import TracePoint
+from nsmlib.result import TracePoint
 
 DEFAULT = "demo-peaks-2"
 
@@ -39,7 +40,7 @@ def test_picker_lists_the_registry(app):
     assert app.surrogate_name == DEFAULT
     assert app.surrogate_picker.value == DEFAULT
     assert DEFAULT in app.description.value and "val RMSE" in app.description.value
-    assert isinstance(app.widget, type(app._root))
+    assert isinstance(app.widget, ipywidgets.VBox)  # the whole app, ready to display
     assert "application/vnd.jupyter.widget-view+json" in str(app._repr_mimebundle_())
 
 
@@ -52,8 +53,8 @@ def test_switching_surrogate_follows_its_sizes(app):
             assert len(app.sliders) == s.network.output_size
             assert len(app.sliders_box.children) == s.network.output_size
             assert app.target.shape == (s.network.output_size,)
-            assert len(app._trace(rp.TARGET).y) == s.network.output_size
-            assert len(app._trace(rp.BOX).x) == s.network.input_size
+            assert len(app.dashboard.trace(rp.TARGET).y) == s.network.output_size
+            assert len(app.dashboard.trace(rp.BOX).x) == s.network.input_size
             assert name in app.description.value
             assert app.result is None and app.state == "idle"
     finally:
@@ -67,12 +68,12 @@ def test_presets_give_sensible_targets(app, preset):
     t = app.set_preset(preset, seed=7)
     assert app.preset_picker.value == preset
     assert t.shape == (s.network.output_size,) and np.all(np.isfinite(t))
-    lo, hi = app.output_range
+    lo, hi = app.picker.output_range
     span = hi - lo
     assert np.all(t >= lo - 0.5 * span) and np.all(t <= hi + 0.5 * span)
     # the sliders and the drawn curve show it
     assert np.allclose([sl.value for sl in app.sliders], t)
-    assert np.allclose(app._trace(rp.TARGET).y, t)
+    assert np.allclose(app.dashboard.trace(rp.TARGET).y, t)
     assert all(sl.min <= sl.value <= sl.max for sl in app.sliders)
     # seeded: the same seed gives the same target
     assert np.array_equal(app.set_preset(preset, seed=7), t)
@@ -99,7 +100,7 @@ def test_editing_a_slider_makes_the_target_custom(app):
     assert app.preset_picker.value == "custom"
     assert app.target[3] == pytest.approx(before[3] + 0.1)
     assert np.array_equal(np.delete(app.target, 3), np.delete(before, 3))
-    assert app._trace(rp.TARGET).y[3] == pytest.approx(before[3] + 0.1)
+    assert app.dashboard.trace(rp.TARGET).y[3] == pytest.approx(before[3] + 0.1)
     # a view echoing the value in its last digit is no edit
     app.set_preset("bump")
     sl = app.sliders[0]
@@ -135,12 +136,12 @@ def test_blocking_solve_certifies(app):
     assert math.isfinite(gap) and gap == 0.0
     assert "binaries" in app.status.value and "unstable" in app.status.value
     # the figure got the trace, the prediction and the design
-    inc = app._trace(rp.INCUMBENT)
+    inc = app.dashboard.trace(rp.INCUMBENT)
     assert len(inc.x) >= 1 and np.all(np.isfinite(inc.y))
-    assert len(app._trace(rp.BOUND).x) >= 1
-    assert np.allclose(app._trace(rp.PREDICTION).y, res.prediction)
-    assert np.allclose(app._trace(rp.DESIGN).y, res.x)
-    assert np.allclose(app._trace(rp.RESIDUAL).y, res.prediction - res.target)
+    assert len(app.dashboard.trace(rp.BOUND).x) >= 1
+    assert np.allclose(app.dashboard.trace(rp.PREDICTION).y, res.prediction)
+    assert np.allclose(app.dashboard.trace(rp.DESIGN).y, res.x)
+    assert np.allclose(app.dashboard.trace(rp.RESIDUAL).y, res.prediction - res.target)
     assert "gap 0.00 %" in app.figure.layout.annotations[1].text
     assert "design" in app.details.value
     # buttons back to idle
@@ -181,7 +182,7 @@ def test_stop_interrupts_a_long_solve():
     assert res.x is not None and math.isfinite(res.objective)
     assert not app.solving and app.state == "done"
     assert res.status in app.status.value
-    assert len(app._trace(rp.DESIGN).y) == 4
+    assert len(app.dashboard.trace(rp.DESIGN).y) == 4
 
 
 def test_solver_error_is_shown(monkeypatch, app):
@@ -206,7 +207,7 @@ def test_reset_restores_defaults():
     assert app.surrogate_name == DEFAULT
     assert app.preset_picker.value == "simulated" and app.seed_box.value == 0
     assert app.time_limit == 20
-    assert np.array_equal(app.target, app.preset_target("simulated", seed=0))
+    assert np.array_equal(app.target, app.picker.preset_target("simulated", seed=0))
     assert app.result is None
 
 
@@ -220,20 +221,21 @@ def test_bad_arguments():
 def test_figure_watchdog_replaces_a_dead_figure(app):
     """A figure whose browser model stops acknowledging edits is rebuilt with its data."""
     app.select_surrogate(DEFAULT)
+    watch = app.dashboard.watch
     old = app.figure
-    rebuilds = app.figure_rebuilds
-    app._on_figure_ack({"new": {"trace_edit_id": old._last_trace_edit_id}})  # a view rendered
+    rebuilds = watch.rebuilds
+    watch.on_ack({"new": {"trace_edit_id": old._last_trace_edit_id}})  # a view rendered
     app.set_preset("bump")  # an edit nobody acknowledges
-    assert app._fig_unacked_since is not None
-    app._fig_unacked_since -= 60  # ... for a minute
-    app._check_figure()
-    assert app.figure is not old and app.figure_rebuilds == rebuilds + 1
-    assert app._figure_box.children == (app.figure,)
+    assert watch.unacked_since is not None
+    watch.unacked_since -= 60  # ... for a minute
+    watch.check()
+    assert app.figure is not old and watch.rebuilds == rebuilds + 1
+    assert watch.box.children == (app.figure,)
     assert "nsm-figure" in app.figure._dom_classes
-    assert np.allclose(app._trace(rp.TARGET).y, app.target)
+    assert np.allclose(app.dashboard.trace(rp.TARGET).y, app.target)
     assert [t.name for t in app.figure.data] == [t.name for t in old.data]
     app.set_preset("flat")  # the new figure takes edits
-    assert np.allclose(app._trace(rp.TARGET).y, app.target)
+    assert np.allclose(app.dashboard.trace(rp.TARGET).y, app.target)
 
 
 # ------------------------------------------------------------------------------------------

@@ -7,25 +7,15 @@ from __future__ import annotations
 
 import io
 import math
-import os
 import re
 
 import numpy as np
 
 NOTEBOOK = "02-material-selection.ipynb"
 SOLVE_TIMEOUT_MS = 120_000
-SCREENSHOT = os.environ.get("NSM_APP2_SCREENSHOT", "/tmp/app2.png")
-
-_FIG_JS = """() => {
-    const root = document.querySelector('.nsm-figure');
-    const gd = root && (root.classList.contains('js-plotly-plot') ? root
-                        : root.querySelector('.js-plotly-plot'));
-    if (!gd || !gd.data) return null;
-    return gd.data.map(t => ({name: t.name, n: (t.x || []).length}));
-}"""
 
 
-def test_random_targets_solve_swatches(open_app, page, page_errors):
+def test_random_targets_solve_swatches(open_app, page, page_errors, app_page):
     open_app(NOTEBOOK, ready=".nsm-solve")
     page.wait_for_selector(".nsm-status .nsm-state[data-state='idle']", state="attached")
     page.locator(".nsm-random button, button.nsm-random").first.click()
@@ -43,18 +33,19 @@ def test_random_targets_solve_swatches(open_app, page, page_errors):
     assert math.isfinite(float(m.group(1))) and float(m.group(1)) >= 0.0
     status = page.locator(".nsm-status .nsm-state").first.get_attribute("data-status")
     assert status in ("optimal", "time_limit", "interrupted"), text
+    # the default case (spectral-44ink, D = 2, three seeded random pixels, 10 s): the design is
+    # found in seconds, but the shared selection's LP bound stays at 0 (it still does after
+    # 40 s), so the time limit ends the solve with the gap at 100 %: not certified
+    assert status == "time_limit" and float(m.group(1)) == 100.0, text
+    assert "time limit reached, not certified" in text, text
     page.wait_for_selector(".nsm-swatches .nsm-swatch", state="visible", timeout=15_000)
     n_swatches = page.locator(".nsm-swatches .nsm-swatch").count()
     assert 1 <= n_swatches <= 2
     assert page.locator(".nsm-swatches .nsm-verdict").count() == 1
     # the figure shows the 3 target markers and the 3 reproductions (joined by gaps: 3 * 32)
     # (a FigureWidget whose browser model stopped applying edits is rebuilt after a few s)
-    page.wait_for_function(
-        f"() => {{ const d = ({_FIG_JS})(); return d && d[1].n === 3 && d[5].n === 96; }}",
-        timeout=30_000,
-    )
-    page.set_viewport_size({"width": 1280, "height": 1250})
-    page.screenshot(path=SCREENSHOT, full_page=True)
+    app_page.wait_traces("t => t.targets.x.length === 3 && t.reproduction.x.length === 96", 30_000)
+    app_page.screenshot("NSM_APP2_SCREENSHOT", 1250)
     assert not [e for e in page_errors if "pageerror" in e], page_errors
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import SOLVE
+
 from nsmlib import InverseProblem
 from nsmlib.errors import InputError
 from nsmlib.methods import METHODS, SolveOptions, choose
