@@ -45,9 +45,7 @@ def test_milp_forward_error_is_the_milps_own_outputs(net):
     """With polishing and the start off, the answer is the MILP's own design, and the error is
     that of its y columns: round-off of the order of HiGHS's feasibility tolerance."""
     t = _reachable(net) + 0.3
-    r = InverseProblem(net, t, 0, 1).solve(
-        method="milp", start=None, do_polish=False, **SOLVE
-    )
+    r = InverseProblem(net, t, 0, 1).solve(method="milp", start=None, do_polish=False, **SOLVE)
     assert r.certified and r.forward_error < 1e-6
 
 
