@@ -1,33 +1,12 @@
-r"""The neural adjoint (Ren, Padilla, Malof, NeurIPS 2020): gradient descent on the design.
+r"""The neural adjoint (Ren, Padilla, Malof, NeurIPS 2020) as a baseline: gradient descent on
+the design, returned as an :class:`~nsmlib.result.InversionResult`.
 
-The network :math:`F` is frozen; many starts :math:`x_s` (default 50) descend together, in one
-batch, on
-
-.. math::
-
-    \mathcal L(x_s) = \|F(x_s) - t\|_1 \; + \; \beta \,\big\|\max(0, \underline x - x_s)
-    + \max(0, x_s - \overline x)\big\|_1,
-
-with Adam.  The design box is kept either by **projection** (clip after every step, the
-default) or by the **boundary loss** (the second term, :math:`\beta` = ``boundary_weight``;
-the final design is clipped anyway, so a design outside the box is never returned).  A run
-stops when no start improved its own best loss by more than ``tol`` for ``patience`` (10)
-iterations in a row, or after ``max_iter`` (2000) iterations, or at the time budget.
-
-Initialisation: uniform random starts in the box, or ``"informed"``: the paper's
-domain-knowledge start for the gray ramp, here the best point of the box's diagonal
-:math:`\underline x + a(\overline x - \underline x)`, :math:`a \in [0, 1]` (equal amounts of
-every ink print a near-neutral tone), with the other starts jittered around it.  An array of
-starts can be given too.
-
-Several targets are handled in one batch (``targets`` of shape ``(k, K)``: ``k x starts``
-rows through the network at once), each its own independent problem.  On grids the best design
-is rounded to the grid and re-evaluated; under selection and fixed inputs it is repaired
-(:func:`nsmlib.heuristics.start.repair_designs`).  The descent itself is
-:func:`nsmlib.heuristics.adjoint.adjoint_search`.  The result is an
-:class:`~nsmlib.result.InversionResult`
-(``method="adjoint"``, status ``heuristic``, no bound) with the objective re-simulated in
-float64, so notebooks compare it with the MILP side by side.
+The descent, its starts, its box handling and its early stop are those of the engine,
+:func:`nsmlib.heuristics.adjoint.adjoint_search` (its module docstring states the loss).
+:func:`neural_adjoint` runs it for one target or a batch, repairs the best design onto the
+design constraints (:func:`nsmlib.heuristics.start.repair_designs`) and re-simulates it in
+float64: ``method="adjoint"``, status ``heuristic``, no bound, so notebooks compare it with the
+MILP side by side.
 """
 
 from __future__ import annotations

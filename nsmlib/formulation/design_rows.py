@@ -22,11 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from nsmlib.formulation.matrix import MilpMatrices, build_milp
+from nsmlib.formulation.matrix import MilpMatrices, MilpSize, build_milp
 
 
 @dataclass
-class InverseMilp:
+class InverseMilp(MilpSize):
     """The MILP of an inverse problem: network copies plus design columns and rows.
 
     ``copies[j]`` is the :class:`MilpMatrices` of target ``j`` with its column indices already
@@ -47,18 +47,6 @@ class InverseMilp:
     row_kinds: list[tuple[str, int, int]] = field(default_factory=list)
     design_rows_start: int = 0
     offset: float = 0.0
-
-    @property
-    def num_cols(self) -> int:
-        return int(self.c.size)
-
-    @property
-    def num_rows(self) -> int:
-        return int(self.A.shape[0])
-
-    @property
-    def num_binaries(self) -> int:
-        return int(self.integrality.sum())
 
     @property
     def x_cols(self) -> np.ndarray:

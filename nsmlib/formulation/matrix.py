@@ -30,8 +30,24 @@ from nsmlib.errors import DimensionError
 INF = np.inf
 
 
+class MilpSize:
+    """Sizes of a MILP held as ``c``, ``A`` and ``integrality`` (shared by every MILP form)."""
+
+    @property
+    def num_cols(self) -> int:
+        return int(self.c.size)
+
+    @property
+    def num_rows(self) -> int:
+        return int(self.A.shape[0])
+
+    @property
+    def num_binaries(self) -> int:
+        return int(self.integrality.sum())
+
+
 @dataclass
-class MilpMatrices:
+class MilpMatrices(MilpSize):
     """A mixed-integer program ``min c.x + offset`` s.t. ``row_lower <= A x <= row_upper``,
     ``col_lower <= x <= col_upper``, ``x_j`` integer where ``integrality[j] == 1``.
 
@@ -54,18 +70,6 @@ class MilpMatrices:
     e_cols: np.ndarray
     offset: float = 0.0
     row_kinds: list[tuple[str, int, int]] = field(default_factory=list)
-
-    @property
-    def num_cols(self) -> int:
-        return int(self.c.size)
-
-    @property
-    def num_rows(self) -> int:
-        return int(self.A.shape[0])
-
-    @property
-    def num_binaries(self) -> int:
-        return int(self.integrality.sum())
 
     def point(self, network, x: np.ndarray, target: np.ndarray | None = None) -> np.ndarray:
         """The full column vector for design ``x`` (hidden outputs, phases, outputs, slacks)."""

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SOLVE
 
 from nsmlib import InverseProblem
 from nsmlib.errors import InputError
@@ -25,10 +24,10 @@ def _reachable(net, x=(0.3, 0.7)):
 
 @pytest.mark.parametrize("method", ["milp", "bab", "enumeration", "auto"])
 @pytest.mark.parametrize("reachable", [True, False])
-def test_exact_methods_report_a_tiny_forward_error(net, method, reachable):
+def test_exact_methods_report_a_tiny_forward_error(net, method, reachable, solve_options):
     t = _reachable(net) + (0.0 if reachable else 0.4)
     grid = 8 if method == "enumeration" else None
-    r = InverseProblem(net, t, 0, 1, grid=grid).solve(method=method, **SOLVE)
+    r = InverseProblem(net, t, 0, 1, grid=grid).solve(method=method, **solve_options)
     assert r.certified and r.method.startswith(method if method != "auto" else "")
     assert r.forward_error is not None and 0.0 <= r.forward_error < 1e-6
     assert r.to_dict()["forward_error"] == pytest.approx(r.forward_error)
@@ -41,11 +40,13 @@ def test_forward_error_sees_outputs_that_are_not_the_networks(net):
     assert forward_error(net, x, wrong) == pytest.approx(0.25)
 
 
-def test_milp_forward_error_is_the_milps_own_outputs(net):
+def test_milp_forward_error_is_the_milps_own_outputs(net, solve_options):
     """With polishing and the start off, the answer is the MILP's own design, and the error is
     that of its y columns: round-off of the order of HiGHS's feasibility tolerance."""
     t = _reachable(net) + 0.3
-    r = InverseProblem(net, t, 0, 1).solve(method="milp", start=None, do_polish=False, **SOLVE)
+    r = InverseProblem(net, t, 0, 1).solve(
+        method="milp", start=None, do_polish=False, **solve_options
+    )
     assert r.certified and r.forward_error < 1e-6
 
 
@@ -74,7 +75,7 @@ def test_auto_takes_the_milp_beyond_eight_inputs_with_a_model_or_the_hybrid():
     assert choose(touched, SolveOptions()) == "milp"
 
 
-def test_registry_entries_can_be_added_per_problem(net):
+def test_registry_entries_can_be_added_per_problem(net, solve_options):
     calls = []
 
     def centre(problem, options, clock):
@@ -83,8 +84,10 @@ def test_registry_entries_can_be_added_per_problem(net):
         return answer(problem, clock, "heuristic", xs, 0.0, "centre", binaries=0, unstable=[])
 
     t = _reachable(net)
-    r = InverseProblem(net, t, 0, 1, methods={"centre": centre}).solve(method="centre", **SOLVE)
-    assert calls == [SOLVE["time_limit"]] and r.method == "centre"
+    r = InverseProblem(net, t, 0, 1, methods={"centre": centre}).solve(
+        method="centre", **solve_options
+    )
+    assert calls == [solve_options["time_limit"]] and r.method == "centre"
     np.testing.assert_allclose(r.prediction, net.forward(np.full(2, 0.5)))
     assert "centre" not in METHODS  # the shared registry is untouched
 
@@ -95,9 +98,9 @@ def test_options_refuse_bad_time_limits(limit):
         SolveOptions(time_limit=limit)
 
 
-def test_unknown_method_names_the_choices(net):
+def test_unknown_method_names_the_choices(net, solve_options):
     with pytest.raises(InputError, match="milp"):
-        InverseProblem(net, _reachable(net), 0, 1).solve(method="simplex", **SOLVE)
+        InverseProblem(net, _reachable(net), 0, 1).solve(method="simplex", **solve_options)
 
 
 def test_abs_gap_default_is_shared():
