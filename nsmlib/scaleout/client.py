@@ -46,7 +46,8 @@ def client_for(
         The address of a running scheduler (``tcp://host:8786``); default: the
         ``DASK_SCHEDULER_ADDRESS`` environment variable.
     dashboard
-        Serve the local cluster's dashboard on a free port of 127.0.0.1 (needs ``bokeh``).
+        Unused, kept for callers: the local cluster's dashboard always listens on a free port
+        of 127.0.0.1 and shows when ``bokeh`` is installed (:func:`dashboard_link`).
     """
     if client is not None:
         yield client
@@ -71,7 +72,10 @@ def client_for(
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
-            dashboard_address="127.0.0.1:0" if dashboard else None,
+            # the scheduler serves HTTP (health, and the dashboard with bokeh) in any case:
+            # on a free port of the loopback address, never on every interface
+            dashboard_address="127.0.0.1:0",
+            worker_dashboard_address="127.0.0.1:0",
         ) as cluster,
         Client(cluster) as c,
     ):

@@ -26,7 +26,7 @@ class DaskCluster:
         self.env = env
         self.scheduler = self._start(
             [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-             "--scheduler-file", str(self.file)],
+             "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(self.file)],
             "scheduler",
         )  # fmt: skip
         deadline = time.time() + 60
@@ -45,7 +45,8 @@ class DaskCluster:
     def add_worker(self, name: str) -> subprocess.Popen:
         return self._start(
             [str(DASK), "worker", self.address, "--nthreads", "1", "--nworkers", "1",
-             "--no-nanny", "--no-dashboard", "--host", "127.0.0.1", "--name", name,
+             "--no-nanny", "--no-dashboard", "--dashboard-address", "127.0.0.1:0",
+             "--host", "127.0.0.1", "--name", name,
              "--local-directory", str(self.folder / name)],
             name,
         )  # fmt: skip
