@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import plotly.graph_objects as go
 import pytest
 
 from nsmlib.plots import hybrid as hp
@@ -61,7 +60,11 @@ def test_race_log_axis_floors_zero():
     fig = hp.race({"hybrid": trace}, log_y=True)
     assert fig.layout.yaxis.type == "log"
     assert min(fig.data[0].y) == hp.LOG_FLOOR and min(fig.data[1].y) == hp.LOG_FLOOR
-    assert isinstance(hp.gap_race({"hybrid": trace}), go.Figure)
+    gap = hp.gap_race({"hybrid": trace})
+    (line,) = gap.data
+    assert gap.layout.yaxis.type == "log" and line.name == "hybrid"
+    # gap 1 (incumbent 1, bound 0) until the certified design at 2 s, floored on the log axis
+    assert list(line.x) == [1.0, 2.0] and list(line.y) == [1.0, hp.LOG_FLOOR]
 
 
 def test_ramp_plots_nested_and_flat():
