@@ -88,11 +88,22 @@ def _resolve_model(spec: str):
 
 def _solver_options(args) -> dict:
     """The numeric solver options, checked under their command-line names."""
-    threads, _ = validate.threads(args.threads, "--threads")
+    validate.threads(args.threads, "--threads")  # the solve caps it at the cores and says so
     return {
         "time_limit": validate.time_limit(args.time_limit, "--time-limit"),
-        "threads": args.threads if threads is None else int(args.threads),
+        "threads": args.threads,
         "mip_gap": validate.gap(getattr(args, "mip_gap", 1e-4), "--mip-gap"),
+    }
+
+
+def _invert_options(args) -> dict:
+    """The solve options that ``invert`` and ``batch`` share."""
+    return {
+        **_solver_options(args),
+        "seed": args.seed,
+        "method": args.method or args.solver,
+        "hybrid": args.hybrid,
+        "start": None if args.start == "none" else "gradient",
     }
 
 
@@ -106,7 +117,7 @@ def _cmd_invert(args) -> int:
         raise DimensionError(
             f"target has {target.shape[-1]} entries but {args.model} has {net.output_size} outputs"
         )
-    opts = _solver_options(args)
+    opts = _invert_options(args)
     constraints = _design_kwargs(args, net.input_size)
     problem = InverseProblem(
         net,
@@ -116,13 +127,7 @@ def _cmd_invert(args) -> int:
         args.bounds,
         **constraints,
     )
-    result = problem.solve(
-        **opts,
-        seed=args.seed,
-        method=args.method or args.solver,
-        hybrid=args.hybrid,
-        start=None if args.start == "none" else "gradient",
-    )
+    result = problem.solve(**opts)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
@@ -219,7 +224,7 @@ def _cmd_batch(args) -> int:
             f"targets have {targets.shape[1]} entries per row but {args.model} has "
             f"{net.output_size} outputs"
         )
-    opts = _solver_options(args)
+    opts = _invert_options(args)
     constraints = _design_kwargs(args, net.input_size)
     if args.workers is not None:
         validate.count(args.workers, "--workers")
@@ -233,9 +238,7 @@ def _cmd_batch(args) -> int:
             sys.stderr.write(f"nsmlib: Dask dashboard at {link}\n")
         written, skipped = run_batch(
             net, targets, args.out, lower, upper, client=client, progress=not args.json,
-            bounds=args.bounds, seed=args.seed, method=args.method or args.solver,
-            hybrid=args.hybrid, start=None if args.start == "none" else "gradient",
-            **opts, **constraints,
+            bounds=args.bounds, **opts, **constraints,
         )  # fmt: skip
     summary = {"status": "done", "rows": len(targets), "written": written, "skipped": skipped}
     summary["out"] = str(args.out)
