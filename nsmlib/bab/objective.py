@@ -6,6 +6,19 @@ bounds :math:`\min_x s^\top F(x)`; :func:`objective_bound` improves :math:`s` (a
 slopes :math:`\alpha` of that pass) by projected gradient ascent, every iterate being a valid
 bound.
 The layer bounds come from :mod:`nsmlib.bounds.crown`.
+
+With linear design rows :math:`r^{lo} \le A x \le r^{up}` (:mod:`nsmlib.design.rows`) the final
+linear bound :math:`\lambda^\top x + c` is minimised over the box and the rows by its Lagrangian,
+
+.. math::
+
+    \max_\mu\ \min_{x \in [l, u]} (\lambda + A^\top \mu)^\top x + c
+    - \textstyle\sum_r \bigl(\mu_r^+ r^{up}_r - \mu_r^- r^{lo}_r\bigr),
+
+valid for every :math:`\mu`; :func:`nsmlib.bounds.crown.row_multipliers` maximises it one row
+at a time exactly (the function of one :math:`\mu_r` is concave and piecewise linear, so its
+maximum lies at one of its breakpoints :math:`\mu_r = -(\lambda + A^\top \mu)_i / a_{ri}` or at
+0), which for a single row such as a fixed total is the exact LP value over the polytope.
 """
 
 from __future__ import annotations
@@ -14,7 +27,16 @@ from dataclasses import dataclass
 
 import torch
 
-from nsmlib.bounds.crown import DTYPE, LayerBounds, TorchNet, backward, concretise, relaxation
+from nsmlib.bounds.crown import (
+    DTYPE,
+    LayerBounds,
+    TorchNet,
+    TorchRows,
+    backward,
+    concretise,
+    concretise_rows,
+    relaxation,
+)
 from nsmlib.heuristics.adam import Adam as _Adam
 
 
@@ -29,9 +51,12 @@ class ObjectiveBound:
     s
         ``(B, K)`` the sign vector that gave it.
     lam
-        ``(B, n)`` the input coefficients of the final linear bound.
+        ``(B, n)`` the input coefficients of the final linear bound (before the rows'
+        multipliers: they rank the inputs for branching, where reduced costs would vanish on
+        exactly the inputs that matter).
     corner
-        ``(B, n)`` the box corner minimising that linear bound.
+        ``(B, n)`` the box corner minimising that linear bound (with the rows' multipliers:
+        the Lagrangian's minimiser).
     alpha
         The lower slopes of the final pass that gave it, one ``(B, m_k)`` per ReLU layer.
     """
@@ -53,7 +78,16 @@ def _fixed_relaxation(bounds: LayerBounds, top: int):
     return out
 
 
-def _final_pass(net, s, alphas, fixed, t, xl, xu):
+def _with_rows(lam_x, const, xl, xu, rows: TorchRows | None):
+    """Value ``(B,)`` and coefficients ``(B, n)`` of ``lam_x x + const`` minimised over the box
+    (and the rows, through their Lagrangian)."""
+    if rows is None:
+        return concretise(lam_x.unsqueeze(1), const.unsqueeze(1), xl, xu)[:, 0], lam_x
+    val, lam = concretise_rows(lam_x.unsqueeze(1), const.unsqueeze(1), xl, xu, rows)
+    return val[:, 0], lam[:, 0]
+
+
+def _final_pass(net, s, alphas, fixed, t, xl, xu, rows=None):
     top = net.num_layers - 2
     relax = [
         (torch.where(unstable, a, active), slope, c_u)
@@ -62,7 +96,8 @@ def _final_pass(net, s, alphas, fixed, t, xl, xu):
     lam = (s @ net.W[-1]).unsqueeze(1)
     const = (s * (net.b[-1] - t)).sum(-1, keepdim=True)
     lam_x, const = backward(net, lam, const, relax, top)
-    return concretise(lam_x, const, xl, xu)[:, 0], lam_x[:, 0, :]
+    val, lam_mu = _with_rows(lam_x[:, 0, :], const[:, 0], xl, xu, rows)
+    return val, lam_x[:, 0, :], lam_mu
 
 
 def objective_bound(
@@ -76,6 +111,7 @@ def objective_bound(
     lr: float = 0.1,
     optimise_alpha: bool = True,
     alpha0: list[torch.Tensor] | None = None,
+    rows: TorchRows | None = None,
 ) -> ObjectiveBound:
     r"""The best of ``steps`` projected Adam iterates of the sign-vector bound.
 
@@ -95,14 +131,15 @@ def objective_bound(
         Adam's step length.
     alpha0
         Starting lower slopes, one ``(B, m_k)`` per ReLU layer (default :math:`[u > -l]`).
+    rows
+        Linear design rows: the bound then holds over the box and the rows (the module
+        docstring's Lagrangian), and ``lam`` includes their multipliers.
     """
     if net.num_layers == 1:  # an affine network: no ReLU to relax
         s = s0.clamp(-1.0, 1.0)
         lam = s @ net.W[0]
-        val = ((s * (net.b[0] - t)).sum(-1) + (lam.clamp(min=0) * xl).sum(-1)) + (
-            lam.clamp(max=0) * xu
-        ).sum(-1)
-        return ObjectiveBound(val, s, lam, torch.where(lam >= 0, xl, xu), [])
+        val, lam_mu = _with_rows(lam, (s * (net.b[0] - t)).sum(-1), xl, xu, rows)
+        return ObjectiveBound(val, s, lam, torch.where(lam_mu >= 0, xl, xu), [])
     n_relu = net.num_layers - 1
     lows, ups = bounds.lower[:n_relu], bounds.upper[:n_relu]
     s = s0.clamp(-1.0, 1.0).detach().clone()
@@ -121,11 +158,12 @@ def objective_bound(
     for it in range(steps + 1):
         grad_on = it < steps
         with torch.set_grad_enabled(grad_on):
-            val, lam = _final_pass(net, s, alphas, fixed, t, xl, xu)
+            val, lam, lam_mu = _final_pass(net, s, alphas, fixed, t, xl, xu, rows)
         with torch.no_grad():
             v = val.detach()
             if best_val is None:
                 best_val, best_s, best_lam = v.clone(), s.detach().clone(), lam.detach().clone()
+                best_mu = lam_mu.detach().clone()
                 best_alpha = [a.detach().clone() for a in alphas]
             else:
                 better = v > best_val
@@ -133,6 +171,7 @@ def objective_bound(
                 col = better.unsqueeze(1)
                 best_s = torch.where(col, s.detach(), best_s)
                 best_lam = torch.where(col, lam.detach(), best_lam)
+                best_mu = torch.where(col, lam_mu.detach(), best_mu)
                 best_alpha = [
                     torch.where(col, a.detach(), ba)
                     for a, ba in zip(alphas, best_alpha, strict=True)
@@ -145,5 +184,5 @@ def objective_bound(
             s.clamp_(-1.0, 1.0)
             for a in alphas:
                 a.clamp_(0.0, 1.0)
-    corner = torch.where(best_lam >= 0, xl, xu)
+    corner = torch.where(best_mu >= 0, xl, xu)
     return ObjectiveBound(best_val, best_s, best_lam, corner, best_alpha)

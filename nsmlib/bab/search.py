@@ -4,6 +4,13 @@ r"""One best-first branch-and-bound search over input boxes, for one target.
 the lowest, splits each in two along one input and bounds all children in one batched pass of
 :mod:`nsmlib.bounds.crown`; it stops when the incumbent :math:`f^*` and the least open bound
 :math:`\beta` satisfy :math:`f^* - \beta \le \max(\epsilon_{abs}, \epsilon_{rel} |f^*|)`.
+
+Linear design rows (a fixed total, :math:`A_{ub} x \le b_{ub}`, :math:`A_{eq} x = b_{eq}`;
+:mod:`nsmlib.design.rows`) enter in four places: every new box is narrowed by propagation and
+closed as ``infeasible`` when the rows cannot hold on it; its bound is the Lagrangian bound over
+the box and the rows (:mod:`nsmlib.bab.objective`); candidate designs are projected onto the rows
+and the grid before they are evaluated (one that stays infeasible is dropped); and the exact LP of
+a stable piece, and the polishing of incumbents, carry the rows.
 """
 
 from __future__ import annotations
@@ -17,7 +24,8 @@ import torch
 
 from nsmlib.bab.objective import objective_bound
 from nsmlib.bab.tree import Node, Tree
-from nsmlib.bounds.crown import DTYPE, TorchNet, layer_bounds
+from nsmlib.bounds.crown import DTYPE, TorchNet, TorchRows, layer_bounds
+from nsmlib.heuristics.lattice import lattice_descent
 from nsmlib.heuristics.polish import polish, solve_piece
 
 ENUMERATE_POINTS = 64
@@ -43,6 +51,8 @@ class Search:
         Grid origin and step per input (step 0: continuous).
     tree
         Where nodes are recorded (``None``: nothing kept beyond the open nodes).
+    rows
+        The design's linear rows (:class:`~nsmlib.design.rows.LinearRows`), or ``None``.
     """
 
     def __init__(
@@ -64,6 +74,7 @@ class Search:
         lr: float = 0.1,
         branching: str = "hybrid",
         ratio: float = 4.0,
+        rows=None,
     ) -> None:
         self.net = net
         self.network = net.network
@@ -81,6 +92,8 @@ class Search:
         self.bound_steps = bound_steps
         self.lr = lr
         self.branching, self.ratio = branching, ratio
+        self.rows = rows if rows is not None and rows.m else None
+        self.trows = TorchRows.of(self.rows)
         self.heap: list[tuple[float, int, int]] = []
         self.open: dict[int, tuple[Node, dict]] = {}
         self.closed_min = np.inf
@@ -108,7 +121,11 @@ class Search:
         return not self.heap or self.incumbent - self.bound() <= self.tol()
 
     def snap(self, X: np.ndarray, lo: np.ndarray, up: np.ndarray) -> np.ndarray:
-        """Round gridded inputs to the grid and clip into the boxes (rows of ``lo``/``up``)."""
+        """Round gridded inputs to the grid and clip into the boxes (rows of ``lo``/``up``);
+        with linear rows, project onto them too (:meth:`LinearRows.project`)."""
+        if self.rows is not None:
+            lo, up = np.broadcast_to(lo, X.shape), np.broadcast_to(up, X.shape)
+            return self.rows.project(X, lo, up, self.origin, self.steps)
         X = np.clip(X, lo, up)
         if self.grid.any():
             g = self.grid
@@ -130,10 +147,20 @@ class Search:
         return np.where(cont_free, np.inf, counts.prod(axis=1))
 
     def objective(self, X: np.ndarray) -> np.ndarray:
-        """:math:`\\|F(x) - t\\|_1` per row, in torch float64 (one thread, no BLAS pool)."""
+        """:math:`\\|F(x) - t\\|_1` per row, in torch float64 (one thread, no BLAS pool);
+        ``inf`` for a design that breaks a linear row."""
         with torch.no_grad():
             Y = self.net.forward(torch.as_tensor(X, dtype=DTYPE))
-            return (Y - self.tt).abs().sum(-1).numpy()
+            vals = (Y - self.tt).abs().sum(-1).numpy()
+        if self.rows is not None:
+            vals = np.where(self.rows.feasible(X), vals, np.inf)
+        return vals
+
+    def tighten(self, lo: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Boxes ``(B, n)`` narrowed by the linear rows, and which of them can hold a design."""
+        if self.rows is None:
+            return lo, up, np.ones(lo.shape[0], dtype=bool)
+        return self.rows.tighten(lo, up, self.origin, self.steps)
 
     def new_node(self, parent: int, depth: int, lo, up) -> Node:
         node = Node(next(self._ids), parent, depth, lo, up, target=self.target_index)
@@ -151,30 +178,44 @@ class Search:
 
     # -- incumbents -------------------------------------------------------------------------
     def offer(self, x: np.ndarray, value: float, do_polish: bool = True) -> bool:
-        """Take ``x`` as incumbent if it improves, after polishing it on its linear pieces."""
+        """Take ``x`` as incumbent if it improves, after steepest descent on the grid
+        (:func:`~nsmlib.heuristics.lattice.lattice_descent`) and polishing on its linear
+        pieces."""
         if not value < self.incumbent - 1e-12:
             return False
+        if do_polish and (self.grid & (self.upper > self.lower)).any():
+            x, value = lattice_descent(
+                x, value, self.objective, self.lower, self.upper, self.steps, self.rows
+            )
         if do_polish and (~self.grid & (self.upper > self.lower)).any():
             lo = np.where(self.grid, x, self.lower)
             up = np.where(self.grid, x, self.upper)
-            res = polish(self.network, x, self.t, lo, up)
+            res = polish(self.network, x, self.t, lo, up, rows=self.rows)
             if res.objective < value:
-                x, value = np.clip(res.x, lo, up), float(self.objective(res.x[None])[0])
+                xp = np.clip(res.x, lo, up)
+                vp = float(self.objective(xp[None])[0])
+                if vp < value:
+                    x, value = xp, vp
         self.x, self.incumbent = np.asarray(x, dtype=np.float64).copy(), float(value)
         return True
 
     # -- the search -------------------------------------------------------------------------
     def start(self, starts: list[np.ndarray]) -> None:
         """Root node, seeded incumbents (the box centre and any given designs)."""
-        lo, up = self.lower[None], self.upper[None]
-        cands = [self.snap(((self.lower + self.upper) / 2)[None], lo, up)]
+        lo, up, ok = self.tighten(self.lower[None], self.upper[None])
+        cands = [self.snap(((lo + up) / 2), lo, up)]
         for x in starts:
             cands.append(self.snap(np.asarray(x, dtype=np.float64).reshape(1, -1), lo, up))
         X = np.vstack(cands)
         vals = self.objective(X)
         i = int(np.argmin(vals))
-        self.offer(X[i], float(vals[i]))
-        root = self.new_node(-1, 0, self.lower.copy(), self.upper.copy())
+        if np.isfinite(vals[i]):
+            self.offer(X[i], float(vals[i]))
+        root = self.new_node(-1, 0, lo[0].copy(), up[0].copy())
+        if not ok[0]:
+            root.bound = np.inf
+            root.status = "infeasible"
+            return
         self.evaluate([root], [None])
 
     def step(self, deadline: float) -> None:
@@ -189,7 +230,7 @@ class Search:
             parents.append((node, data))
         if not parents:
             return
-        kids, infos = [], []
+        boxes, owners = [], []
         for node, data in parents:
             dim, left_up, right_lo = self.branch(node, data)
             node.status, node.split_dim, node.split_value = "branched", dim, left_up
@@ -197,10 +238,19 @@ class Search:
             lu[dim] = left_up
             rl = node.lower.copy()
             rl[dim] = right_lo
-            for lo, up in ((node.lower.copy(), lu), (rl, node.upper.copy())):
-                kids.append(self.new_node(node.id, node.depth + 1, lo, up))
-                infos.append(data | {"parent_bound": node.bound})
-        self.evaluate(kids, infos, deadline)
+            boxes += [(node.lower.copy(), lu), (rl, node.upper.copy())]
+            owners += [(node, data), (node, data)]
+        lo, up, ok = self.tighten(np.stack([b[0] for b in boxes]), np.stack([b[1] for b in boxes]))
+        kids, infos = [], []
+        for i, (node, data) in enumerate(owners):
+            kid = self.new_node(node.id, node.depth + 1, lo[i], up[i])
+            if not ok[i]:
+                kid.bound, kid.status, kid.seconds = np.inf, "infeasible", self.seconds()
+                continue
+            kids.append(kid)
+            infos.append(data | {"parent_bound": node.bound})
+        if kids:
+            self.evaluate(kids, infos, deadline)
 
     def branch(self, node: Node, data: dict) -> tuple[int, float, float]:
         r"""Split dimension by :math:`|\lambda_i| (u_i - l_i)` (widest relative width if all 0)."""
@@ -249,11 +299,15 @@ class Search:
             else:
                 axes.append(np.array([node.lower[d]]))
         X = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
-        X = self.snap(X, node.lower[None], node.upper[None])
+        X = np.clip(X, node.lower, node.upper)
         vals = self.objective(X)
         i = int(np.argmin(vals))
+        node.seconds = self.seconds()
+        if not np.isfinite(vals[i]):  # no grid point of the box satisfies the rows
+            node.bound, node.status = np.inf, "infeasible"
+            return
         node.best_x, node.best_value = X[i], float(vals[i])
-        node.bound, node.seconds = float(vals[i]), self.seconds()
+        node.bound = float(vals[i])
         self.offer(X[i], float(vals[i]), do_polish=False)
         self.close(node, "point")
 
@@ -271,7 +325,7 @@ class Search:
                 for side in (0, 1)
             )
         with torch.no_grad():
-            lb = layer_bounds(self.net, xl, xu, prior=prior)
+            lb = layer_bounds(self.net, xl, xu, prior=prior, design_rows=self.trows)
         centre = self.snap(0.5 * (lo + up), lo, up)
         if all(info is not None for info in infos):
             s0 = torch.stack([info["s"] for info in infos])
@@ -282,8 +336,9 @@ class Search:
         if all(info is not None and "alpha" in info for info in infos):
             alpha0 = [torch.stack([info["alpha"][k] for info in infos]) for k in range(n_relu)]
         ob = objective_bound(
-            self.net, lb, xl, xu, self.tt, s0, steps=self.bound_steps, lr=self.lr, alpha0=alpha0
-        )
+            self.net, lb, xl, xu, self.tt, s0, steps=self.bound_steps, lr=self.lr, alpha0=alpha0,
+            rows=self.trows,
+        )  # fmt: skip
         corner = self.snap(ob.corner.numpy().copy(), lo, up)
         X = np.vstack([centre, corner])
         vals = self.objective(X).reshape(2, B)
@@ -300,7 +355,8 @@ class Search:
             node.unstable = int(unstable[i])
             node.seconds = now
         best = int(np.argmin([n.best_value for n in nodes]))
-        self.offer(nodes[best].best_x, nodes[best].best_value)
+        if np.isfinite(nodes[best].best_value):
+            self.offer(nodes[best].best_x, nodes[best].best_value)
         free = self.free(lo, up)
         for i, node in enumerate(nodes):
             if node.bound >= self.incumbent - self.tol():
@@ -315,7 +371,7 @@ class Search:
             if node.unstable == 0 and time.perf_counter() < deadline:
                 grid_free = bool((free[i] & self.grid).any())
                 pattern = [(t[i] >= 0).numpy() for t in lb.lower]
-                sol = solve_piece(self.network, pattern, self.t, node.lower, node.upper)
+                sol = solve_piece(self.network, pattern, self.t, node.lower, node.upper, self.rows)
                 if sol is not None:
                     x, val = sol
                     lp_bound = max(val - LP_SLACK * (1.0 + abs(val)), 0.0)

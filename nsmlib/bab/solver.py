@@ -16,10 +16,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
+from nsmlib.bab.reduce import eliminate
 from nsmlib.bab.search import Search
 from nsmlib.bab.tree import Tree
 from nsmlib.bounds.crown import TorchNet
 from nsmlib.design import DesignSpace, InfeasibleDesignError, check_targets
+from nsmlib.design.rows import LinearRows
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.result import ABS_GAP, TracePoint, relative_gap
 
@@ -79,18 +81,14 @@ class BabResult:
 
 
 def check_supported(space: DesignSpace) -> None:
-    """Raise :class:`UnsupportedByBab` naming the first constraint beyond box, fixed and grid."""
-    unsupported = {
-        "select": space.select is not None,
-        "total": space.total is not None,
-        "A_ub": space.A_ub is not None,
-        "A_eq": space.A_eq is not None,
-    }
-    for name, present in unsupported.items():
-        if present:
-            raise UnsupportedByBab(
-                f"branch-and-bound handles boxes, fixed inputs and grids; {name!r} needs the MILP"
-            )
+    """Raise :class:`UnsupportedByBab` for a selection constraint: the search takes boxes,
+    fixed inputs, grids and linear rows (a fixed total, ``A_ub``, ``A_eq``); selection is
+    searched one subset at a time by :mod:`nsmlib.methods.decomposition`."""
+    if space.select is not None:
+        raise UnsupportedByBab(
+            "branch-and-bound handles boxes, fixed inputs, grids and linear constraints; "
+            "'select' needs the decomposition or the MILP"
+        )
 
 
 def _starts(start, k: int, n: int) -> list[list[np.ndarray]]:
@@ -133,8 +131,8 @@ def branch_and_bound(
     targets
         ``(k, outputs)`` (a single ``(outputs,)`` target is one row).
     space
-        A :class:`~nsmlib.design.DesignSpace` with only a box, fixed inputs and grids;
-        anything else raises :class:`UnsupportedByBab`.
+        A :class:`~nsmlib.design.DesignSpace`: a box, fixed inputs, grids and linear rows
+        (a fixed total, ``A_ub``, ``A_eq``); selection raises :class:`UnsupportedByBab`.
     time_limit
         Wall seconds, checked between batches.
     mip_gap, abs_gap
@@ -185,21 +183,30 @@ def branch_and_bound(
         space.check_feasible()
     except InfeasibleDesignError as exc:
         return BabResult("infeasible", None, np.inf, np.inf, np.inf, 0, 0.0, [], tree, str(exc))
-    lo, up = space.bound_box()
-    steps = space.steps.copy()
-    for i in space.fixed:
+    reduction = eliminate(network, space)
+    inner_net, inner = (
+        (network, space) if reduction is None else (reduction.network, reduction.space)
+    )
+    lo, up = inner.bound_box()
+    rows = LinearRows.from_space(inner)
+    steps = inner.steps.copy()
+    for i in inner.fixed:
         steps[i] = 0.0
+    if reduction is not None:
+        starts = [[reduction.drop(x)[0] for x in s] for s in starts]
+        if tree is not None:
+            tree.inputs = [int(i) for i in reduction.keep]
     old_threads = torch.get_num_threads()
     torch.set_num_threads(max(int(threads or 1), 1))
     try:
-        net = TorchNet(network)
+        net = TorchNet(inner_net)
         searches = [
             Search(
                 net,
                 T[j],
                 lo,
                 up,
-                space.lower,
+                inner.lower,
                 steps,
                 mip_gap=mip_gap,
                 abs_gap=abs_gap / k,
@@ -207,6 +214,7 @@ def branch_and_bound(
                 t0=t0,
                 tree=tree,
                 target_index=j,
+                rows=rows,
             )
             for j in range(k)
         ]
@@ -238,10 +246,11 @@ def branch_and_bound(
             if xs.shape != (k, n):
                 return
             values = np.abs(network.forward(xs) - T).sum(axis=1)
+            zs = xs if reduction is None else reduction.drop(xs)
             took = False
             for j, srch in enumerate(searches):
                 if space.contains(xs[j]):
-                    took |= bool(srch.offer(xs[j], float(values[j]), do_polish=False))
+                    took |= bool(srch.offer(zs[j], float(values[j]), do_polish=False))
             if took:
                 report("adjoint")
 
@@ -273,10 +282,10 @@ def branch_and_bound(
         report()
     finally:
         torch.set_num_threads(old_threads)
-    return _result(network, T, searches, tree, trace, reason, abs_gap, t0, net)
+    return _result(network, T, searches, tree, trace, reason, abs_gap, t0, net, reduction)
 
 
-def _result(network, T, searches, tree, trace, reason, abs_gap, t0, net) -> BabResult:
+def _result(network, T, searches, tree, trace, reason, abs_gap, t0, net, reduction) -> BabResult:
     for s in searches:  # whatever is left open stays open in the tree
         for node in s.open_nodes():
             node.status = "open"
@@ -286,9 +295,11 @@ def _result(network, T, searches, tree, trace, reason, abs_gap, t0, net) -> BabR
             "no design was found",
         )  # fmt: skip
     X = np.stack([s.x for s in searches])
-    objective = float(np.abs(network.forward(X) - T).sum())
-    with torch.no_grad():
+    with torch.no_grad():  # the search's own outputs (over the reduced inputs, if any)
         outputs = net.forward(torch.as_tensor(X, dtype=torch.float64)).numpy().copy()
+    if reduction is not None:
+        X = reduction.lift(X)
+    objective = float(np.abs(network.forward(X) - T).sum())
     bound = min(float(sum(s.bound() for s in searches)), objective)
     done = all(s.certified() for s in searches)
     if done:

@@ -94,9 +94,14 @@ class Node:
 
 @dataclass
 class Tree:
-    """All nodes of a search, by id (ids are positions in :attr:`nodes`)."""
+    """All nodes of a search, by id (ids are positions in :attr:`nodes`).
+
+    ``inputs`` names the design inputs that the boxes' coordinates are (``None``: all of them,
+    in order); a search that eliminated equality rows (:mod:`nsmlib.bab.reduce`) splits only
+    the inputs that remain."""
 
     nodes: list[Node] = field(default_factory=list)
+    inputs: list[int] | None = None
 
     def __len__(self) -> int:
         return len(self.nodes)

@@ -96,6 +96,7 @@ def neural_adjoint(
         seed=seed,
         device=device,
         on_improve=on_improve if len(targets) == 1 else None,
+        rows=_rows(space),
     )
     results = []
     for j, t in enumerate(targets):
@@ -150,3 +151,9 @@ def baseline_result(network, x, target, seconds, method, trace=None) -> Inversio
         target=t.copy(),
         forward_error=forward_error(network, x[None, :]),
     )
+
+
+def _rows(space):
+    from nsmlib.heuristics.start import design_rows
+
+    return design_rows(space)

@@ -130,6 +130,109 @@ def concretise(lam_x, const, xl, xu):
     )
 
 
+@dataclass(frozen=True)
+class TorchRows:
+    """Linear design rows :math:`r^{lo} \\le A x \\le r^{up}` as tensors: ``A`` ``(m, n)``,
+    ``lo``/``up`` ``(m,)`` (infinite where a side is open)."""
+
+    A: torch.Tensor
+    lo: torch.Tensor
+    up: torch.Tensor
+
+    @classmethod
+    def of(cls, rows) -> TorchRows | None:
+        """From a :class:`nsmlib.design.rows.LinearRows` (``None`` when it has no rows)."""
+        if rows is None or not rows.m:
+            return None
+        return cls(*(torch.as_tensor(v, dtype=DTYPE) for v in (rows.A, rows.lo, rows.up)))
+
+
+def dual_value(lam, const, mu, rows: TorchRows, xl, xu):
+    r"""The Lagrangian bound :math:`\min_{x \in [l, u]} (\lambda + A^\top \mu)^\top x + c
+    - \sum_r (\mu_r^+ r^{up}_r - \mu_r^- r^{lo}_r)`, broadcast over leading axes (``lam``
+    ``(..., n)``, ``mu`` ``(..., m)``, ``xl``/``xu`` broadcastable to ``lam``)."""
+    lam_mu = lam + mu @ rows.A
+    rup = torch.where(torch.isfinite(rows.up), rows.up, torch.zeros_like(rows.up))
+    rlo = torch.where(torch.isfinite(rows.lo), rows.lo, torch.zeros_like(rows.lo))
+    shift = (mu.clamp(min=0.0) * rup).sum(-1) + (mu.clamp(max=0.0) * rlo).sum(-1)
+    return (
+        const + (lam_mu.clamp(min=0.0) * xl).sum(-1) + (lam_mu.clamp(max=0.0) * xu).sum(-1) - shift
+    )
+
+
+def _row_maximiser(base, a, rlo: float, rup: float, xl, xu) -> torch.Tensor:
+    r"""The exact maximiser over :math:`\mu` of the bound with one row's multiplier ``(N,)``.
+
+    With :math:`\lambda' = \text{base} + \mu a`, the bound's slope in :math:`\mu` starts at
+    :math:`\max_{x \in \text{box}} a^\top x - r^{lo}` and drops by :math:`|a_i| (u_i - l_i)` at
+    each breakpoint :math:`-\text{base}_i / a_i` and by :math:`r^{up} - r^{lo}` at 0; the
+    maximum is at the first breakpoint after which the slope is :math:`\le 0` (sorted,
+    cumulated)."""
+    nz = a != 0
+    an = a[nz]
+    N = base.shape[0]
+    beta = -base[:, nz] / an
+    drop = an.abs() * (xu[:, nz] - xl[:, nz])
+    beta = torch.cat([beta, torch.zeros(N, 1, dtype=DTYPE)], dim=1)
+    drop = torch.cat([drop, torch.zeros(N, 1, dtype=DTYPE)], dim=1)
+    order = torch.argsort(beta, dim=1)
+    beta = beta.gather(1, order)
+    drop = drop.gather(1, order)
+    smax = torch.maximum(an * xl[:, nz], an * xu[:, nz]).sum(-1, keepdim=True)
+    after = smax - drop.cumsum(dim=1)  # slope of the box part just after each breakpoint
+    rhs = torch.where(beta >= 0, torch.full_like(beta, rup), torch.full_like(beta, rlo))
+    slope = after - rhs  # +inf / -inf where a side is open: never nan (after is finite)
+    stop = slope <= 0
+    first = torch.where(stop.any(dim=1), stop.to(torch.int8).argmax(dim=1), beta.shape[1] - 1)
+    mu = beta.gather(1, first.unsqueeze(1))[:, 0]
+    # a flat top (slope exactly 0 after the breakpoint): take the middle of the maximisers,
+    # whose coefficients rank the inputs best for branching
+    nxt = (first + 1).clamp(max=beta.shape[1] - 1)
+    flat = slope.gather(1, first.unsqueeze(1))[:, 0].abs() <= 1e-12 * (1.0 + smax[:, 0].abs())
+    mu = torch.where(flat, 0.5 * (mu + beta.gather(1, nxt.unsqueeze(1))[:, 0]), mu)
+    if not np.isfinite(rup):
+        mu = mu.clamp(max=0.0)
+    if not np.isfinite(rlo):
+        mu = mu.clamp(min=0.0)
+    return mu
+
+
+def row_multipliers(lam, const, rows: TorchRows, xl, xu, sweeps: int = 3) -> torch.Tensor:
+    r"""Multipliers :math:`\mu` ``(N, m)`` of the Lagrangian bound of ``N`` linear functions
+    (``lam`` ``(N, n)``, ``const`` ``(N,)``, boxes ``xl``/``xu`` ``(N, n)``).
+
+    The bound as a function of one :math:`\mu_r` is concave and piecewise linear, so each row
+    is maximised exactly in turn (:func:`_row_maximiser`); one row (a fixed total) needs one
+    pass and gives the exact LP value over the box and the row, several rows ``sweeps``
+    passes of coordinate ascent (every iterate a valid bound)."""
+    N, m = lam.shape[0], rows.A.shape[0]
+    mu = torch.zeros(N, m, dtype=DTYPE)
+    lam = lam.detach()
+    lo_r, up_r = rows.lo.tolist(), rows.up.tolist()
+    for _ in range(sweeps if m > 1 else 1):
+        for r in range(m):
+            a = rows.A[r]
+            if not bool((a != 0).any()):
+                continue
+            base = lam + mu @ rows.A - mu[:, r : r + 1] * a  # without row r's own term
+            mu[:, r] = _row_maximiser(base, a, lo_r[r], up_r[r], xl, xu)
+    return mu
+
+
+def concretise_rows(lam_x, const, xl, xu, rows: TorchRows | None):
+    r""":func:`concretise` over the box and the rows: ``(value (B, R), coefficients (B, R, n))``,
+    the coefficients including the multipliers' :math:`A^\top \mu`."""
+    if rows is None:
+        return concretise(lam_x, const, xl, xu), lam_x
+    B, R, n = lam_x.shape
+    flat = lam_x.reshape(B * R, n)
+    xl_f = xl.unsqueeze(1).expand(B, R, n).reshape(B * R, n)
+    xu_f = xu.unsqueeze(1).expand(B, R, n).reshape(B * R, n)
+    mu = row_multipliers(flat, const.reshape(B * R), rows, xl_f, xu_f)
+    val = dual_value(lam_x, const, mu.reshape(B, R, -1), rows, xl.unsqueeze(1), xu.unsqueeze(1))
+    return val, lam_x + mu.reshape(B, R, -1) @ rows.A
+
+
 @dataclass
 class LayerBounds:
     """Pre-activation bounds of the ReLU layers (and optionally the output) for a batch.
@@ -164,6 +267,7 @@ def layer_bounds(
     prior: tuple[list[torch.Tensor], list[torch.Tensor]] | None = None,
     output: bool = False,
     crown: bool = True,
+    design_rows: TorchRows | None = None,
 ) -> LayerBounds:
     """CROWN bounds of every ReLU layer's pre-activation on each box, intersected with interval
     bounds (and with ``prior`` bounds, valid on enclosing boxes).
@@ -178,6 +282,9 @@ def layer_bounds(
         Also bound the output layer.
     crown
         ``False`` gives interval bounds only.
+    design_rows
+        Linear design rows: each linear bound is then minimised over the box and the rows
+        (:func:`concretise_rows`), the first layer's too.
     """
     n_layers = net.num_layers
     last = n_layers if output else n_layers - 1
@@ -188,6 +295,12 @@ def layer_bounds(
         if k == 0:
             lo = xl @ net.Wp[0].T + xu @ net.Wn[0].T + net.b[0]
             up = xu @ net.Wp[0].T + xl @ net.Wn[0].T + net.b[0]
+            if design_rows is not None:
+                B, m = xl.shape[0], net.W[0].shape[0]
+                val, _ = concretise_rows(
+                    net.W2[0].expand(B, -1, -1), net.b2[0].expand(B, -1), xl, xu, design_rows
+                )
+                lo, up = torch.maximum(lo, val[:, :m]), torch.minimum(up, -val[:, m:])
         else:
             hl, hu = lows[k - 1].clamp(min=0.0), ups[k - 1].clamp(min=0.0)
             lo = hl @ net.Wp[k].T + hu @ net.Wn[k].T + net.b[k]
@@ -207,7 +320,7 @@ def layer_bounds(
                 lam = net.W2[k][both].expand(B, -1, -1)
                 const = net.b2[k][both].expand(B, -1)
                 lam_x, const = backward(net, lam, const, relax, k - 1)
-                val = concretise(lam_x, const, xl, xu)
+                val, _ = concretise_rows(lam_x, const, xl, xu, design_rows)
                 sel = need[:, rows]
                 lo[:, rows] = torch.where(sel, torch.maximum(lo[:, rows], val[:, :r]), lo[:, rows])
                 up[:, rows] = torch.where(sel, torch.minimum(up[:, rows], -val[:, r:]), up[:, rows])

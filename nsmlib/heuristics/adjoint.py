@@ -105,12 +105,15 @@ def adjoint_search(
     check_every: int = 10,
     on_improve: Callable[[int, np.ndarray, float], None] | None = None,
     stop=None,
+    rows=None,
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """The batched descent itself: best box designs ``(k, n)``, their float64 objectives and
     the number of iterations run.
 
     ``on_improve(j, x, objective)`` is called (every ``check_every`` iterations) whenever the
-    best design of target ``j`` improved; ``stop`` (an Event) ends the run early.
+    best design of target ``j`` improved; ``stop`` (an Event) ends the run early.  With
+    ``rows`` (a :class:`~nsmlib.design.rows.LinearRows`) the projection also puts every
+    iterate back onto the design's linear rows (a fixed total: the capped simplex).
     """
     import torch
 
@@ -131,7 +134,10 @@ def adjoint_search(
     lo_t = torch.as_tensor(lo, dtype=torch.float32, device=dev)
     span_t = torch.as_tensor(up - lo, dtype=torch.float32, device=dev)
     tt = torch.as_tensor(targets, dtype=torch.float32, device=dev)[:, None, :]
-    u = torch.as_tensor(u0, dtype=torch.float32, device=dev).clone().requires_grad_(True)
+    u = torch.as_tensor(u0, dtype=torch.float32, device=dev).clone()
+    if boundary == "projection" and rows is not None and rows.m:
+        rows.project_unit(u, lo, up)
+    u.requires_grad_(True)
     opt = Adam([u], lr=lr)
     best_start = torch.full((k, S), float("inf"), device=dev)
     best_u = u.detach().clone()
@@ -177,6 +183,8 @@ def adjoint_search(
         if boundary == "projection":
             with torch.no_grad():
                 u.clamp_(0.0, 1.0)
+                if rows is not None and rows.m:
+                    rows.project_unit(u, lo, up)
     # a start that never scored inside the box (boundary loss) falls back to its clipped design
     never = torch.isinf(best_start)
     best_u = torch.where(never[..., None], u.detach().clamp(0.0, 1.0), best_u)

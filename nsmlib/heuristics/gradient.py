@@ -2,7 +2,9 @@ r"""A short batched multi-start gradient search on the design (a starting point 
 
 Each start :math:`u \in [0, 1]^n` parametrises :math:`x = \underline x + u \odot
 (\overline x - \underline x)`; Adam minimises :math:`\|F(x) - t\|_1` for all starts at once and
-projects :math:`u` back onto the box after every step.  Seeded, on the CPU, bounded in time.
+projects :math:`u` back onto the box after every step, and onto the design's linear rows (a fixed
+total, :math:`A x \le b`, :math:`A x = b`; :meth:`nsmlib.design.rows.LinearRows.project`) when
+they are given.  Seeded, on the CPU, bounded in time.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ def gradient_search(
     time_budget: float = 2.0,
     seed: int = 0,
     patience: int = 40,
+    rows=None,
 ) -> GradientResult:
     """Best design of a batched Adam search, re-evaluated in float64.
 
@@ -48,6 +51,8 @@ def gradient_search(
         Wall seconds after which the search stops.
     patience
         Stop when the best objective has not improved by 1e-7 (relative) for this many steps.
+    rows
+        A :class:`~nsmlib.design.rows.LinearRows`: every iterate is projected onto it.
     """
     import torch
 
@@ -64,6 +69,9 @@ def gradient_search(
     tt = torch.as_tensor(t, dtype=torch.float32)
     u = torch.rand(starts, network.input_size, generator=gen, dtype=torch.float32)
     u[0] = 0.5  # the box centre is always one start
+    rows = rows if rows is not None and rows.m else None
+    if rows is not None:
+        rows.project_unit(u, lo, up)
     u.requires_grad_(True)
     opt = Adam([u], lr=lr)
     best = np.inf
@@ -87,6 +95,8 @@ def gradient_search(
         opt.step()
         with torch.no_grad():
             u.clamp_(0.0, 1.0)
+            if rows is not None:
+                rows.project_unit(u, lo, up)
     x = np.clip(lo + best_u.double().numpy() * (up - lo), lo, up)
     obj = float(np.abs(network.forward(x) - t).sum())
     return GradientResult(x, obj, time.perf_counter() - t0, it, starts)

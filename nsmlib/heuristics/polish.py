@@ -50,8 +50,11 @@ def _box(network, lower, upper) -> tuple[np.ndarray, np.ndarray]:
     return lo, up
 
 
-def solve_piece(network, pattern, target, lower, upper) -> tuple[np.ndarray, float] | None:
-    """Best design on the closure of the piece with this pattern (``None`` if it is empty)."""
+def solve_piece(
+    network, pattern, target, lower, upper, rows=None
+) -> tuple[np.ndarray, float] | None:
+    """Best design on the closure of the piece with this pattern (``None`` if it is empty);
+    ``rows`` (a :class:`nsmlib.design.rows.LinearRows`) adds the design's linear rows."""
     from nsmlib.solvers.highs import solve_highs
 
     maps = piece_maps(network, pattern)
@@ -72,6 +75,10 @@ def solve_piece(network, pattern, target, lower, upper) -> tuple[np.ndarray, flo
     blocks.append(np.hstack([A_out, eye]))  # e + A x >= t - c
     lo_r.append(t - c_out)
     up_r.append(np.full(k, np.inf))
+    if rows is not None and rows.m:
+        blocks.append(np.hstack([rows.A, np.zeros((rows.m, k))]))
+        lo_r.append(rows.lo)
+        up_r.append(rows.up)
     M = sp.csr_matrix(np.vstack(blocks))
     cost = np.concatenate([np.zeros(n), np.ones(k)])
     out = solve_highs(
@@ -92,9 +99,10 @@ def solve_piece(network, pattern, target, lower, upper) -> tuple[np.ndarray, flo
 
 
 def polish(
-    network, x, target, lower, upper, max_pieces: int = 20, tol: float = 1e-7
+    network, x, target, lower, upper, max_pieces: int = 20, tol: float = 1e-7, rows=None
 ) -> PolishResult:
-    """Improve ``x`` by exact LPs over its linear piece and its neighbours across boundaries."""
+    """Improve ``x`` by exact LPs over its linear piece and its neighbours across boundaries
+    (within the linear ``rows`` too, when given)."""
     lower, upper = _box(network, lower, upper)
     t = np.asarray(target, dtype=np.float64)
     best_x = np.asarray(x, dtype=np.float64).copy()
@@ -102,7 +110,7 @@ def polish(
     pattern = network.activation_pattern(best_x)
     pieces = 0
     for _ in range(max_pieces):
-        sol = solve_piece(network, pattern, t, lower, upper)
+        sol = solve_piece(network, pattern, t, lower, upper, rows)
         pieces += 1
         if sol is None:
             break

@@ -2,7 +2,8 @@
 
 For each target a short batched gradient search over the box (:mod:`nsmlib.heuristics.gradient`) is
 polished exactly on its linear piece (:mod:`nsmlib.heuristics.polish`).  Design constraints are then
-enforced by repair: with selection, the ``D`` inputs with the largest total magnitude over all
+enforced by repair (the gradient search itself is projected onto the linear rows, such as a
+fixed total): with selection, the ``D`` inputs with the largest total magnitude over all
 targets are kept and the others fixed at zero (and each design re-polished on that smaller box);
 on grids, each input is rounded to its nearest grid value (and a fixed total on a uniform grid is
 restored by moving single steps where rounding lost the least).  A repaired design that still
@@ -23,16 +24,30 @@ def starting_designs(network, targets, space, seed=0, budget=2.0, do_polish=True
     design satisfies the constraints."""
     targets = np.atleast_2d(targets)
     per = max(0.05, budget / len(targets))
+    rows = design_rows(space)
     xs = []
     for j, t in enumerate(targets):
-        g = gradient_search(network, t, space.lower, space.upper, seed=seed + j, time_budget=per)
+        g = gradient_search(
+            network, t, space.lower, space.upper, seed=seed + j, time_budget=per, rows=rows
+        )
         x = g.x
         if do_polish:
-            p = polish(network, x, t, space.lower, space.upper)
+            p = polish(network, x, t, space.lower, space.upper, rows=rows)
             if p.objective <= g.objective:
                 x = p.x
         xs.append(x)
     return repair_designs(network, np.array(xs), targets, space, do_polish=do_polish)
+
+
+def design_rows(space):
+    """The space's linear rows (:class:`~nsmlib.design.rows.LinearRows`) for projected
+    searches, or ``None`` (no rows, or selection, which projection would not respect)."""
+    from nsmlib.design.rows import LinearRows
+
+    if space.select is not None:
+        return None
+    rows = LinearRows.from_space(space)
+    return rows if rows.m else None
 
 
 def repair_designs(network, xs, targets, space, do_polish=True):
@@ -64,6 +79,10 @@ def repair_designs(network, xs, targets, space, do_polish=True):
                     xs[j] = p.x
     if space.grid is not None:
         xs = snap_designs(space, xs)
+    rows = design_rows(space)
+    if rows is not None and not all(space.contains(x) for x in xs):
+        lo_b, up_b = np.broadcast_to(lo, xs.shape), np.broadcast_to(up, xs.shape)
+        xs = rows.project(xs, lo_b, up_b, space.lower, space.steps)
     if not all(space.contains(x) for x in xs):
         return None, np.inf
     obj = float(np.abs(network.forward(xs) - targets).sum())

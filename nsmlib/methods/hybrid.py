@@ -79,6 +79,7 @@ def _worker(network, targets, space, options, send, stop) -> None:
             seed=seed + 7919 * r,
             on_improve=on_improve,
             stop=stop,
+            rows=_rows(space),
         )
 
 
@@ -228,6 +229,12 @@ class AdjointStream:
             self.close(timeout=0.2)
         except Exception:
             pass
+
+
+def _rows(space):
+    from nsmlib.heuristics.start import design_rows
+
+    return design_rows(space)
 
 
 if __name__ == "__main__":

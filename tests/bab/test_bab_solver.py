@@ -91,21 +91,12 @@ def test_every_input_fixed_is_one_point():
     np.testing.assert_array_equal(res.x[0], [0.2, 0.7])
 
 
-@pytest.mark.parametrize(
-    ("name", "kw"),
-    [
-        ("select", {"select": 1}),
-        ("total", {"total": 1.0}),
-        ("A_ub", {"A_ub": [[1.0, 1.0]], "b_ub": [1.0]}),
-        ("A_eq", {"A_eq": [[1.0, -1.0]], "b_eq": [0.0]}),
-    ],
-)
-def test_unsupported_constraints_named(name, kw):
+def test_selection_is_named_as_unsupported():
     net = random_mlp([2, 4, 1], seed=0)
-    space = DesignSpace.create(2, 0.0, 1.0, **kw)
-    with pytest.raises(UnsupportedByBab, match=repr(name)) as err:
+    space = DesignSpace.create(2, 0.0, 1.0, select=1)
+    with pytest.raises(UnsupportedByBab, match="'select'") as err:
         branch_and_bound(net, np.zeros((1, 1)), space)
-    assert isinstance(err.value, InputError) and "MILP" in str(err.value)
+    assert isinstance(err.value, InputError) and "decomposition" in str(err.value)
 
 
 def test_infeasible_fixed_value():
