@@ -49,7 +49,8 @@ def test_auto_picks_branch_and_bound_for_few_inputs_and_says_so(tiny_net, solve_
 def test_bab_falls_back_to_the_milp_for_selection_and_says_why(solve_options):
     net = random_mlp([4, 8, 2], seed=1)
     res = invert(net, [0.1, 0.2], 0, 1, select=2, method="bab", **solve_options)
-    assert res.method == "milp" and "'select' needs the MILP" in res.message
+    assert res.method == "milp" and res.status == "optimal"
+    assert "'select' needs the decomposition or the MILP; the MILP answered" in res.message
 
 
 @pytest.mark.parametrize("seed", [0, 1])

@@ -2,17 +2,22 @@ r"""App 2: material selection, as an ipywidgets app.
 
 Choose a spectral library surrogate, the number of inks ``D`` and some target pixels of a
 painting (click them, pick random ones, or upload a small spectral image), press *Solve*: the
-shared-selection MILP (every target its own coverages, one selection of at most ``D`` inks for
-all, eq. 6 of Ansari et al. 2022) runs in a background thread
-(:meth:`nsmlib.problem.InverseProblem.solve` with ``select=D``) while the incumbent and the
-bound stream into a figure; the result shows the chosen inks as swatches, whether they are the
-painting's ground-truth pair, and each target spectrum against its reproduction.
+shared selection (every target its own coverages, one selection of at most ``D`` inks for all,
+eq. 6 of Ansari et al. 2022) runs in a background thread
+(:meth:`nsmlib.problem.InverseProblem.solve` with ``select=D``, method ``auto``) while the
+incumbent and the bound stream into a figure.  ``auto`` decomposes it
+(:mod:`nsmlib.methods.decomposition`: every ink subset bounded at once, the survivors by the
+branch-and-bound) when the library has few enough subsets (2 of 44 inks: 946), else it runs the
+MILP; the status line says which.  The result shows the chosen inks as swatches, whether they are
+the painting's ground-truth pair, and each target spectrum against its reproduction.
+
+With ``targets=k`` every synthetic painting comes with ``k`` seeded random target pixels, so that
+*Solve* works at once (the notebook's default).
 
 The notebook ``apps/02-material-selection.ipynb`` only creates and displays
 :class:`SelectionApp`; the logic lives here and runs without a browser::
 
-    app = SelectionApp(time_limit=10)
-    app.pick_random(3)
+    app = SelectionApp(time_limit=60, targets=3)
     res = app.solve(blocking=True)
     assert len(res.selected) <= 2
 """
@@ -39,6 +44,7 @@ from nsmlib.apps._inks import (
 )
 from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html, state_html
 from nsmlib.apps._settings import Part, _row
+from nsmlib.methods import SolveOptions, choose
 from nsmlib.physics import halftone
 from nsmlib.physics.colorimetry import spectra_to_hex, spectra_to_srgb
 from nsmlib.problem import InverseProblem
@@ -54,7 +60,8 @@ __all__ = [
 ]
 
 DEFAULT_LIBRARY = "spectral-44ink"
-DEFAULT_TIME_LIMIT = 10.0
+DEFAULT_TIME_LIMIT = 60.0
+"""Seconds per solve: the default painting case (3 pixels, 2 of 44 inks) certifies well within."""
 DEFAULT_K = 3
 PAINTING_SHAPE = (24, 32)
 REFRESH_S = 0.25
@@ -86,17 +93,20 @@ class SelectionApp:
         time_limit: float = DEFAULT_TIME_LIMIT,
         seed: int = 0,
         threads: int | None = None,
+        targets: int = 0,
     ) -> None:
         libs = spectral_libraries()
         if library not in libs:
             raise ValueError(f"no spectral library {library!r}; choose one of {libs}")
         self.threads = threads
+        self.auto_targets = max(0, int(targets))
         self.points: list[tuple[int, int]] = []
         self.result: InversionResult | None = None
         self.error: BaseException | None = None
         self.truth: tuple[str, str] | None = None
         self._solve_args: tuple[np.ndarray, int] = (np.zeros((0, N_BANDS)), int(D))
         self._limit = float(time_limit)
+        self._stage = ""
         self.runner = BackgroundRun(
             self._draw_live, self._finish, self._fail, redraw_s=REFRESH_S, name="nsm-selection"
         )
@@ -127,7 +137,11 @@ class SelectionApp:
         )
         self.k_box = cls(
             w.BoundedIntText(
-                value=DEFAULT_K, min=1, max=12, description="k", layout=w.Layout(width="130px")
+                value=self.auto_targets or DEFAULT_K,
+                min=1,
+                max=12,
+                description="k",
+                layout=w.Layout(width="130px"),
             ),
             "nsm-k",
         )
@@ -197,6 +211,12 @@ class SelectionApp:
             self.surrogate.simulator, shape=PAINTING_SHAPE, seed=int(self.seed_box.value)
         )
         self.set_image(p.image, truth=p.ink_names)
+        if self.auto_targets:
+            self.pick_random(int(self.k_box.value))
+            self.controls.show_idle(
+                f"synthetic painting {self.image.shape[0]}×{self.image.shape[1]} with "
+                f"{len(self.points)} random targets: press <b>Solve</b>, or pick others"
+            )
 
     def set_image(self, image: np.ndarray, truth: tuple[str, str] | None = None) -> None:
         """Replace the painting by ``image`` ``(h, w, 31)``; clears the targets and result."""
@@ -310,6 +330,7 @@ class SelectionApp:
 
         self._clear_result()
         self._solve_args, self._limit = (tg, D), limit
+        self._stage = _stage(InverseProblem(s.network, tg, s.lower, s.upper, select=D))
         self.runner.start(solve)
         return self.runner.wait() if blocking else None
 
@@ -333,7 +354,7 @@ class SelectionApp:
 
     def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
         self._draw_gap(trace, until=elapsed)
-        stage = "stopping…" if self.runner.stopping else "shared selection, branch and bound…"
+        stage = "stopping…" if self.runner.stopping else self._stage
         self.controls.show(live_html("solving", trace, elapsed, self._limit, stage))
 
     def _clear_result(self) -> None:
@@ -381,7 +402,10 @@ class SelectionApp:
                 f"{'match' if ok else 'no match'}</b></div>"
             )
         self.swatches.value = swatches_html(names, colors, truth) + verdict
-        self.controls.show(f"{done_html(res)} · {len(sel)} of at most {D} inks · {len(tg)} targets")
+        self.controls.show(
+            f"{done_html(res)} · {len(sel)} of at most {D} inks · {len(tg)} targets · "
+            f"{html.escape(res.method)}"
+        )
         if res.prediction is None:
             return
         pred = np.atleast_2d(res.prediction)
@@ -398,3 +422,10 @@ class SelectionApp:
             fig.data[4].x, fig.data[4].y = joined(tg)
             fig.data[5].x, fig.data[5].y = joined(pred)
         self.reproduction.value = reproduction_html(tg, pred)
+
+
+def _stage(problem: InverseProblem) -> str:
+    """What the running solve does, for the status line (the method ``auto`` picks)."""
+    if choose(problem, SolveOptions()) == "decomposition":
+        return "decomposition: every ink subset bounded, the rest by branch and bound…"
+    return "shared-selection MILP…"

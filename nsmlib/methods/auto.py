@@ -3,46 +3,91 @@ r"""The method ``auto``: which exact method answers, stated once.
 1. **Enumeration** when every input is on a grid of at most
    :data:`~nsmlib.methods.enumeration.ENUMERATION_LIMIT` points (and the caller did not touch
    the Pyomo model): every design is evaluated, so the optimum is certified outright.
-2. Else the **branch-and-bound portfolio** when at most :data:`BAB_MAX_INPUTS` inputs are free,
-   the design space holds only a box, fixed inputs and grids, no Pyomo model was touched and no
-   hybrid was asked for: nsmlib's branch-and-bound (:mod:`nsmlib.methods.bab`) for
-   :data:`BAB_SHARE` of the time limit; if it has not certified by then, HiGHS on the MILP goes
-   on from its design for the time left, and the better of the two dual bounds (each holds for
-   every design) certifies (``method="bab+milp"``).  On the benchmarks the search certifies the
-   4- and 8-input problems in seconds where HiGHS's bound stays at 0, and loses beyond 8 inputs.
-3. Else the **MILP** (:mod:`nsmlib.methods.milp`).
+2. Else the **decomposition** (:mod:`nsmlib.methods.decomposition`) when a selection limit
+   ``select`` is set, the selection has at most :data:`DECOMPOSITION_MAX_SUBSETS` subsets
+   (:func:`~nsmlib.methods.subsets.count_subsets`), each subset's problem has at most
+   :data:`BAB_MAX_INPUTS` free inputs, no Pyomo model was touched and no hybrid was asked for:
+   every subset bounded at once, the rest by the branch-and-bound, one subset at a time.  On
+   the painting benchmark (``benchmarks/selection_decomposition.py``: 2 of 44 inks, 6 pixels,
+   2 cores) it certifies in 12-15 s where HiGHS's bound stays below 2 % of its objective after
+   60 s (and its pair is wrong on one of three seeds).
+3. Else the **branch-and-bound portfolio** when at most :data:`BAB_MAX_INPUTS` inputs are free
+   (:func:`free_inputs`: neither fixed nor eliminated by an equality row), or at most
+   :data:`BAB_MAX_GRID_INPUTS` when every free input is on a grid, the design space holds no
+   selection, no Pyomo model was touched and no hybrid was asked for: nsmlib's branch-and-bound
+   (:mod:`nsmlib.methods.bab`) for :data:`BAB_SHARE` of the time limit; if it has not certified
+   by then, HiGHS on the MILP goes on from its design for the time left, and the better of the
+   two dual bounds (each holds for every design) certifies (``method="bab+milp"``).  On the
+   benchmarks the search certifies the 4- and 8-input problems in seconds where HiGHS's bound
+   stays at 0, and loses beyond 8 inputs; on integer stacks with a fixed total (contoning, 10
+   free inputs after the total) its designs are several times better than HiGHS's at the same
+   time and it certifies where HiGHS stays at 85-99 % gap (``benchmarks/combinatorial.py``), so
+   a problem taken by the grid limit gives the search the whole time limit, with no handover.
+4. Else the **MILP** (:mod:`nsmlib.methods.milp`).
 """
 
 from __future__ import annotations
 
 from nsmlib.methods.bab import bab_for, unsupported
+from nsmlib.methods.decomposition import DECOMPOSITION_MAX_SUBSETS, solve_decomposition
 from nsmlib.methods.enumeration import ENUMERATION_LIMIT, solve_enumeration
 from nsmlib.methods.milp import milp_from, solve_milp
 from nsmlib.methods.options import SolveClock, SolveOptions
+from nsmlib.methods.subsets import count_subsets, subset_inputs
 from nsmlib.result import InversionResult, TracePoint, relative_gap
 
 BAB_MAX_INPUTS = 8
 """``auto`` picks the branch-and-bound when at most this many inputs are free."""
+BAB_MAX_GRID_INPUTS = 12
+"""``auto`` picks the branch-and-bound when at most this many inputs are free and all of them
+are on grids (the lattice descent and exact leaves make the search strong there)."""
 BAB_SHARE = 0.5
 """Under ``auto``, the branch-and-bound gets this share of the time limit; if it has not
 certified by then, the MILP continues from its design and the better bound certifies."""
 
 
+def free_inputs(space) -> tuple[int, bool]:
+    """Inputs the branch-and-bound splits (not fixed, not eliminated by an equality row:
+    :mod:`nsmlib.bab.reduce`) and whether all of them are on grids."""
+    import numpy as np
+
+    free = np.ones(space.n, dtype=bool)
+    free[list(space.fixed)] = False
+    eqs = (space.total is not None) + (0 if space.A_eq is None else len(space.A_eq))
+    on_grid = bool(np.all(space.steps[free] > 0)) if free.any() else False
+    return max(int(free.sum()) - eqs, 0), on_grid
+
+
 def choose(problem, options: SolveOptions) -> str:
-    """The name of the method that ``auto`` runs on this problem: ``enumeration``, ``bab``
-    (the portfolio) or ``milp``."""
+    """The name of the method that ``auto`` runs on this problem: ``enumeration``,
+    ``decomposition``, ``bab`` (the portfolio) or ``milp``."""
     n_grid = problem.enumerable()
     if n_grid is not None and n_grid <= ENUMERATION_LIMIT and not problem.has_model:
         return "enumeration"
-    free = problem.space.n - len(problem.space.fixed)
+    if _decomposable(problem, options):
+        return "decomposition"
+    free, all_grid = free_inputs(problem.space)
+    limit = BAB_MAX_GRID_INPUTS if all_grid else BAB_MAX_INPUTS
     if (
         not options.hybrid
         and not problem.has_model
-        and free <= BAB_MAX_INPUTS
+        and free <= limit
         and unsupported(problem) is None
     ):
         return "bab"
     return "milp"
+
+
+def _decomposable(problem, options: SolveOptions) -> bool:
+    """Rule 2: a selection small enough to decompose into branch-and-bound problems."""
+    space = problem.space
+    return (
+        space.select is not None
+        and not options.hybrid
+        and not problem.has_model
+        and count_subsets(space) <= DECOMPOSITION_MAX_SUBSETS
+        and subset_inputs(space) <= BAB_MAX_INPUTS
+    )
 
 
 def solve_auto(problem, options: SolveOptions, clock: SolveClock | None = None) -> InversionResult:
@@ -53,8 +98,12 @@ def solve_auto(problem, options: SolveOptions, clock: SolveClock | None = None) 
         return solve_enumeration(problem, options, clock)
     if name == "milp":
         return solve_milp(problem, options, clock)
-    first = bab_for(problem, options, clock, BAB_SHARE * options.time_limit)
-    if first.certified or first.x is None or options.stopped:
+    if name == "decomposition":
+        return solve_decomposition(problem, options, clock)
+    lattice = free_inputs(problem.space)[0] > BAB_MAX_INPUTS  # taken by the grid limit
+    share = 1.0 if lattice else BAB_SHARE
+    first = bab_for(problem, options, clock, share * options.time_limit)
+    if first.certified or first.x is None or options.stopped or lattice:
         return first
     return _milp_after_bab(problem, options, clock, first)
 

@@ -40,6 +40,9 @@ class SolveOptions:
     stop: threading.Event | None = None
     log: bool = False
     hybrid: bool | dict = False
+    client: object | None = None
+    """A :class:`distributed.Client` for methods that scale out (``decomposition``: its
+    branch-and-bound waves); ``None`` runs everything in this process."""
     note: str = field(default="", init=False)
 
     def __post_init__(self) -> None:

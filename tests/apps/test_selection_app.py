@@ -33,11 +33,12 @@ def test_random_targets_solve_swatches(open_app, page, page_errors, app_page):
     assert math.isfinite(float(m.group(1))) and float(m.group(1)) >= 0.0
     status = page.locator(".nsm-status .nsm-state").first.get_attribute("data-status")
     assert status in ("optimal", "time_limit", "interrupted"), text
-    # the default case (spectral-44ink, D = 2, three seeded random pixels, 10 s): the design is
-    # found in seconds, but the shared selection's LP bound stays at 0 (it still does after
-    # 40 s), so the time limit ends the solve with the gap at 100 %: not certified
-    assert status == "time_limit" and float(m.group(1)) == 100.0, text
-    assert "time limit reached, not certified" in text, text
+    # the default case (spectral-44ink, D = 2, three seeded random pixels): ``auto`` takes the
+    # decomposition (946 ink pairs bounded at once, the survivors by the branch-and-bound), which
+    # certifies well within the app's time limit, where the MILP's bound stayed at 0
+    assert status == "optimal" and float(m.group(1)) == 0.0, text
+    assert "certified optimal" in text and "not certified" not in text, text
+    assert "· decomposition" in text, text  # the status line names the method auto took
     page.wait_for_selector(".nsm-swatches .nsm-swatch", state="visible", timeout=15_000)
     n_swatches = page.locator(".nsm-swatches .nsm-swatch").count()
     assert 1 <= n_swatches <= 2

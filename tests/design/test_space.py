@@ -29,14 +29,15 @@ def _best_with_support(net, t, subset, lo=0.0, up=1.0):
     return enumerate_patterns(net, t, lower, upper)[1]
 
 
+@pytest.mark.parametrize("method", ["milp", "decomposition"])
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("select", [1, 2])
-def test_selection_equals_brute_force_over_subsets(seed, select):
+def test_selection_equals_brute_force_over_subsets(seed, select, method):
     net = _net(seed)
     t = _targets(net, 1, seed)[0]
     brute = min(_best_with_support(net, t, s) for s in itertools.combinations(range(3), select))
-    res = invert(net, t, 0, 1, select=select, **SOLVE)
-    assert res.status == "optimal" and res.method == "milp"
+    res = invert(net, t, 0, 1, select=select, method=method, **SOLVE)
+    assert res.status == "optimal" and res.method == method
     assert abs(res.objective - brute) <= 1e-6
     assert len(res.selected) <= select
     assert np.count_nonzero(res.x) <= select

@@ -55,12 +55,31 @@ def test_milp_forward_error_is_the_milps_own_outputs(net, solve_options):
     [
         ({}, "bab"),
         ({"grid": 4}, "enumeration"),
-        ({"select": 1}, "milp"),
-        ({"total": 1.0}, "milp"),
+        ({"select": 1}, "decomposition"),
+        ({"total": 1.0}, "bab"),
+        ({"A_ub": [[1.0, 1.0]], "b_ub": [1.5]}, "bab"),
     ],
 )
 def test_auto_rule(net, constraints, expected):
     p = InverseProblem(net, _reachable(net), 0, 1, **constraints)
+    assert choose(p, SolveOptions()) == expected
+
+
+@pytest.mark.parametrize(
+    "n_inputs, constraints, expected",
+    [
+        (30, {"select": 5}, "milp"),  # C(30, 5) = 142 506 subsets > DECOMPOSITION_MAX_SUBSETS
+        (10, {"select": 9}, "milp"),  # a subset's problem has 9 > BAB_MAX_INPUTS free inputs
+        (10, {"select": 2}, "decomposition"),  # 45 subsets of 2 free inputs
+        (9, {"total": 1.0}, "bab"),  # the total eliminates one: 8 free inputs
+        (10, {"total": 1.0}, "milp"),  # 9 continuous free inputs > BAB_MAX_INPUTS
+        (10, {"total": 1.0, "grid": 4}, "bab"),  # 9 grid inputs <= BAB_MAX_GRID_INPUTS
+        (14, {"total": 1.0, "grid": 4}, "milp"),  # 13 grid inputs > BAB_MAX_GRID_INPUTS
+    ],
+)
+def test_auto_rule_limits_on_wide_nets(n_inputs, constraints, expected):
+    wide = random_mlp([n_inputs, 6, 2], seed=1)
+    p = InverseProblem(wide, np.zeros(2), 0, 1, **constraints)
     assert choose(p, SolveOptions()) == expected
 
 
