@@ -4,10 +4,11 @@
 
     nsmlib invert MODEL --target TARGET [--lower L] [--upper U] [--bounds auto|ibp|lp]
                   [--time-limit S] [--threads N] [--mip-gap G] [--select D] [--grid K]
-                  [--sum S] [--method auto|milp|enumeration] [--json]
+                  [--sum S] [--method auto|milp|bab|enumeration|decomposition] [--json]
     nsmlib bounds MODEL [--method ibp|lp|milp] [--select D] [--grid K] [--sum S]
                   [--t-max S] [--workers N | --scheduler ADDR] [--json]
-    nsmlib robustness MODEL --design X --target T --eps E [--time-limit S] [--json]
+    nsmlib robustness MODEL --design X --target T --eps E [--lower L] [--upper U]
+                      [--time-limit S] [--threads N] [--method auto|bab|milp] [--json]
     nsmlib batch MODEL --targets FILE --out RESULTS.jsonl [--workers N | --scheduler ADDR]
                  [every option of invert]
     nsmlib surrogates [--json]
@@ -262,6 +263,7 @@ def _cmd_robustness(args) -> int:
         validate.positive(args.eps, "--eps"),
         _box(args.lower, "lower bound"),
         _box(args.upper, "upper bound"),
+        method=args.method,
         **opts,
     )
     if args.json:
@@ -313,8 +315,9 @@ def _add_invert_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--method",
         default=None,
-        choices=["auto", "milp", "bab", "enumeration"],
-        help="as --solver, plus enumeration of every grid point (overrides --solver)",
+        choices=["auto", "milp", "bab", "enumeration", "decomposition"],
+        help="as --solver, plus enumeration of every grid point and the decomposition of a "
+        "selection (--select D) subset by subset (overrides --solver)",
     )
     p.add_argument(
         "--start",
@@ -374,6 +377,13 @@ def build_parser() -> argparse.ArgumentParser:
     rob.add_argument("--upper", default="1")
     rob.add_argument("--time-limit", type=float, default=60.0)
     rob.add_argument("--threads", type=int, default=None)
+    rob.add_argument(
+        "--method",
+        choices=("auto", "bab", "milp"),
+        default="auto",
+        help="bab: input-splitting branch-and-bound; milp: HiGHS; auto: the rule of "
+        "nsmlib.robustness (bab first for at most 8 free inputs, then the MILP)",
+    )
     rob.add_argument("--json", action="store_true")
     rob.set_defaults(func=_cmd_robustness)
     bat = sub.add_parser("batch", help="many independent targets, on Dask, resumable")

@@ -19,6 +19,28 @@ which pins :math:`e_k = |d_k|` (outputs whose sign is fixed by the bounds need n
 network's bounds are computed on :math:`B`, which is small, so they are tight and few ReLUs stay
 unstable.  The result is certified like an inversion: the worst design found (re-simulated) and
 the dual bound above which no perturbation can go.
+
+**Methods.** ``milp`` solves that MILP with HiGHS.  ``bab`` runs nsmlib's input-splitting
+branch-and-bound (:mod:`nsmlib.bab.worst`), whose bound of a sub-box is
+
+.. math::
+
+    \max_{x \in [l, u]} \|F(x) - t\|_1 \;\le\; \sum_k \max(U_k - t_k,\ t_k - L_k),
+    \qquad L_k \le F_k(x) \le U_k \text{ on } [l, u] \text{ (CROWN)},
+
+tightened at the box's vertices.  ``auto`` follows one rule, the one of
+:mod:`nsmlib.methods.auto`: when at most :data:`BAB_MAX_INPUTS` inputs are free in :math:`B`,
+the branch-and-bound for :data:`BAB_SHARE` of the time left; if it has not certified by then,
+the MILP from its worst design for the rest of the time, and the smaller of the two upper
+bounds (each holds for every :math:`x \in B`) certifies (``method`` ``bab+milp``).  With more
+free inputs, the MILP alone.  On the authors' photonic net (4 inputs, 201 outputs) the search
+certified all 15 cases of :math:`\epsilon = 0.02 \dots 0.08` in at most 4.3 s on two cores,
+where the MILP certified only :math:`\epsilon = 0.02` (in 11 to 24 s) within 30 s
+(``benchmarks/results/robustness-2026-12-15.md``).
+
+**Grids.** With ``grid``, perturbed designs stay on the design space's grid: the box
+:math:`B` shrinks onto the grid points inside it, the branch-and-bound splits between grid
+points, and the MILP gets integer columns :math:`x_i = \underline x_i + s_i k_i`.
 """
 
 from __future__ import annotations
@@ -30,14 +52,22 @@ import numpy as np
 import scipy.sparse as sp
 
 from nsmlib import validate
+from nsmlib.bab.worst import Grid, ascent, worst_bab
 from nsmlib.bounds import compute_bounds
 from nsmlib.bounds.base import check_box
-from nsmlib.design import check_targets
+from nsmlib.design import DesignSpace, check_targets
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.formulation.matrix import build_milp
 from nsmlib.io import read_network
 from nsmlib.result import TracePoint, relative_gap
 from nsmlib.solvers.highs import solve_highs
+
+METHODS = ("auto", "bab", "milp")
+"""The values of ``worst_case(method=...)``."""
+BAB_MAX_INPUTS = 8
+"""``auto`` starts with the branch-and-bound when at most this many inputs are free in B."""
+BAB_SHARE = 0.5
+"""Under ``auto``, the branch-and-bound's share of the time left; the MILP gets the rest."""
 
 
 @dataclass
@@ -49,11 +79,17 @@ class RobustnessResult:
     objective
         :math:`\\|F(x_w) - t\\|_1` at the worst design found (re-simulated).
     bound
-        No perturbation in the box exceeds this (the MILP's dual bound).
+        No perturbation in the box exceeds this: the MILP's dual bound, the branch-and-bound's
+        largest open bound, or the smaller of the two (``bab+milp``).
     nominal
         :math:`\\|F(\\hat x) - t\\|_1` of the design itself.
     message
-        Notes on the options (threads capped at the cores, an ``eps`` that covers the box).
+        Notes on the options (threads capped at the cores, an ``eps`` that covers the box) and
+        on the methods that ran.
+    method
+        Which method answered: ``bab``, ``milp`` or ``bab+milp`` (the ``auto`` portfolio).
+    nodes
+        Boxes the branch-and-bound bounded (0 for the MILP alone).
     """
 
     status: str
@@ -69,6 +105,8 @@ class RobustnessResult:
     binaries: int
     trace: list[TracePoint] = field(default_factory=list)
     message: str = ""
+    method: str = "milp"
+    nodes: int = 0
 
     def to_dict(self) -> dict:
         def num(v):
@@ -87,80 +125,72 @@ class RobustnessResult:
             "binaries": int(self.binaries),
             "trace": [p.as_dict() for p in self.trace],
             "message": self.message,
+            "method": self.method,
         }
 
 
-def _ascent(network, t, lo, up, starts=32, iters=150, seed=0) -> np.ndarray:
-    """A quick batched gradient ascent of the L1 deviation inside the box (an incumbent)."""
-    import torch
+@dataclass
+class _Box:
+    """The perturbation box :math:`B` (shrunk onto the grid points inside it) and its grid."""
 
-    gen = torch.Generator().manual_seed(seed)
-    net = network.to_torch(torch.float32)
-    lo_t = torch.as_tensor(lo, dtype=torch.float32)
-    span = torch.as_tensor(up - lo, dtype=torch.float32)
-    tt = torch.as_tensor(t, dtype=torch.float32)
-    u = torch.rand(starts, len(lo), generator=gen)
-    u[0] = 0.5
-    u.requires_grad_(True)
-    opt = torch.optim.Adam([u], lr=0.1)
-    for _ in range(iters):
-        opt.zero_grad()
-        loss = -(net(lo_t + u * span) - tt).abs().sum()
-        loss.backward()
-        opt.step()
-        with torch.no_grad():
-            u.clamp_(0.0, 1.0)
-    cand = np.vstack([lo + u.detach().double().numpy() * (up - lo), lo, up])
-    vals = np.abs(network.forward(cand) - t).sum(axis=1)
-    return cand[int(np.argmax(vals))]
+    lower: np.ndarray
+    upper: np.ndarray
+    grid: Grid
+
+    @property
+    def steps(self) -> np.ndarray:
+        return self.grid.steps
+
+    @property
+    def origin(self) -> np.ndarray:
+        return self.grid.origin
+
+    def snap(self, X: np.ndarray) -> np.ndarray:
+        """Designs (rows, or one) clipped into the box and rounded onto the grid."""
+        X = np.asarray(X, dtype=np.float64)
+        out = self.grid.snap(np.atleast_2d(X).copy(), self.lower[None], self.upper[None])
+        return out[0] if X.ndim == 1 else out
 
 
-def worst_case(
-    network,
-    design,
-    target,
-    eps: float,
-    lower=0.0,
-    upper=1.0,
-    time_limit: float = 60.0,
-    threads: int | None = None,
-    mip_gap: float = 1e-4,
-    bounds: str = "auto",
-    seed: int = 0,
-) -> RobustnessResult:
-    """The provably worst L1 deviation from ``target`` within ``eps`` of ``design``."""
-    t0 = time.perf_counter()
-    net = read_network(network)
-    t = check_targets(net, target)[0]
+@dataclass
+class _Part:
+    """What one method returned: its status, worst design and upper bound."""
+
+    method: str
+    status: str
+    x: np.ndarray | None
+    bound: float
+    binaries: int
+    trace: list[TracePoint]
+    nodes: int
+    message: str
+
+
+def _perturbation_box(net, design, eps, lower, upper, grid) -> tuple:
+    """Validate the design, ``eps`` and the box; return :math:`\\hat x`, eps, :math:`B`, a note."""
     x0 = np.asarray(design, dtype=np.float64).reshape(-1)
     if x0.size != net.input_size:
         raise DimensionError(f"design has {x0.size} entries but the network takes {net.input_size}")
     if not np.all(np.isfinite(x0)):
         raise InputError("the design holds NaN or infinite values")
     eps = validate.positive(eps, "eps")
-    time_limit = validate.time_limit(time_limit, "time limit")
-    threads, note = validate.threads(threads)
-    mip_gap = validate.gap(mip_gap)
     lo_box, up_box = check_box(net, lower, upper)
     if np.any(x0 < lo_box - 1e-9) or np.any(x0 > up_box + 1e-9):
         raise InputError("the design lies outside the design box")
+    note = ""
     if np.all(x0 - eps <= lo_box) and np.all(x0 + eps >= up_box):
-        covers = (
+        note = (
             f"eps {eps:g} reaches past the design box on every side: "
             "the worst case is over the whole box"
         )
-        note = f"{note}; {covers}" if note else covers
-    lo = np.maximum(lo_box, x0 - eps)
-    up = np.minimum(up_box, x0 + eps)
-    # the output bounds are the big-M constants of |y - t|: tighten them too
-    opts = {"time_budget": min(5.0, 0.25 * time_limit)}
-    if bounds in ("auto", "lp"):
-        opts["outputs"] = True
-    b = compute_bounds(net, lo, up, bounds, cache=False, **opts)
-    m = build_milp(net, b, target=t)
-    y_lo, y_up = b.lower[-1] - t, b.upper[-1] - t
-    free = np.flatnonzero((y_lo < 0) & (y_up > 0))
-    M = 2 * np.maximum(np.abs(y_lo), np.abs(y_up))
+    steps = DesignSpace.create(net.input_size, lo_box, up_box, grid=grid).steps
+    g = Grid(lo_box.copy(), np.asarray(steps, dtype=np.float64))
+    lo, up = g.shrink(np.maximum(lo_box, x0 - eps), np.minimum(up_box, x0 + eps))
+    return x0, eps, _Box(lo, up, g), note
+
+
+def _milp_columns(m, free, M, t, y_lo) -> tuple:
+    """The rows pinning :math:`e_k = |y_k - t_k|` and the sign binaries' columns."""
     ncol = m.num_cols
     s_cols = np.arange(ncol, ncol + free.size)
     rows, cols, vals, rlo, rup = [], [], [], [], []
@@ -181,7 +211,8 @@ def worst_case(
         rlo.append(-np.inf)
         rup.append(t[kk])
         r += 1
-    for kk in np.flatnonzero(~((y_lo < 0) & (y_up > 0))):
+    fixed = np.setdiff1d(np.arange(t.size), free)
+    for kk in fixed:
         e, y = m.e_cols[kk], m.y_cols[kk]
         sign = 1.0 if y_lo[kk] >= 0 else -1.0  # e = sign (y - t)
         rows += [r, r]
@@ -190,19 +221,54 @@ def worst_case(
         rlo.append(-np.inf)
         rup.append(-sign * t[kk])
         r += 1
-    extra = sp.csr_matrix((vals, (rows, cols)), shape=(r, ncol + free.size))
-    A = sp.vstack([sp.hstack([m.A, sp.csr_matrix((m.num_rows, free.size))]), extra], format="csr")
-    c = np.concatenate([-m.c, np.zeros(free.size)])
-    col_lo = np.concatenate([m.col_lower, np.zeros(free.size)])
-    col_up = np.concatenate([m.col_upper, np.ones(free.size)])
-    integ = np.concatenate([m.integrality, np.ones(free.size, dtype=np.int8)])
-    x_start = _ascent(net, t, lo, up, seed=seed)
-    if np.abs(net.forward(x0) - t).sum() > np.abs(net.forward(x_start) - t).sum():
-        x_start = x0
-    p = m.point(net, x_start, t)
-    d = net.forward(x_start) - t
-    start = np.concatenate([p, (d[free] >= 0).astype(float)])
+    return rows, cols, vals, rlo, rup, r
+
+
+def _grid_columns(m, box: _Box, first_col: int, first_row: int) -> tuple:
+    r"""Integer columns :math:`k_i` and rows :math:`x_i - s_i k_i = o_i` of the gridded inputs."""
+    g = np.flatnonzero(box.steps > 0)
+    k_lo = np.round((box.lower[g] - box.origin[g]) / box.steps[g])
+    k_up = np.round((box.upper[g] - box.origin[g]) / box.steps[g])
+    k_cols = first_col + np.arange(g.size)
+    r = first_row + np.arange(g.size)
+    rows = np.concatenate([r, r]).tolist()
+    cols = np.concatenate([m.x_cols[g], k_cols]).tolist()
+    vals = np.concatenate([np.ones(g.size), -box.steps[g]]).tolist()
+    rhs = box.origin[g].tolist()
+    return rows, cols, vals, rhs, k_lo, k_up
+
+
+def _solve_milp(net, t, box: _Box, start: np.ndarray, opts: dict, deadline: float) -> _Part:
+    """The worst-case MILP (module docstring) on ``box`` with HiGHS, from ``start``."""
+    t0 = time.perf_counter()
+    budget = {"time_budget": min(5.0, 0.25 * max(deadline - t0, 0.1))}
+    if opts["bounds"] in ("auto", "lp"):
+        budget["outputs"] = True
+    b = compute_bounds(net, box.lower, box.upper, opts["bounds"], cache=False, **budget)
+    m = build_milp(net, b, target=t)
+    y_lo, y_up = b.lower[-1] - t, b.upper[-1] - t
+    free = np.flatnonzero((y_lo < 0) & (y_up > 0))
+    M = 2 * np.maximum(np.abs(y_lo), np.abs(y_up))
+    rows, cols, vals, rlo, rup, r = _milp_columns(m, free, M, t, y_lo)
+    ncol = m.num_cols + free.size
+    g_rows, g_cols, g_vals, g_rhs, k_lo, k_up = _grid_columns(m, box, ncol, r)
+    rows, cols, vals = rows + g_rows, cols + g_cols, vals + g_vals
+    rlo, rup = rlo + g_rhs, rup + g_rhs
+    nk = k_lo.size
+    extra = sp.csr_matrix((vals, (rows, cols)), shape=(r + nk, ncol + nk))
+    A = sp.vstack(
+        [sp.hstack([m.A, sp.csr_matrix((m.num_rows, free.size + nk))]), extra], format="csr"
+    )
+    c = np.concatenate([-m.c, np.zeros(free.size + nk)])
+    col_lo = np.concatenate([m.col_lower, np.zeros(free.size), k_lo])
+    col_up = np.concatenate([m.col_upper, np.ones(free.size), k_up])
+    integ = np.concatenate([m.integrality, np.ones(free.size + nk, dtype=np.int8)])
+    d = net.forward(start) - t
+    g = box.steps > 0
+    k_start = np.round((start[g] - box.origin[g]) / box.steps[g])
+    x_start = np.concatenate([m.point(net, start, t), (d[free] >= 0).astype(float), k_start])
     trace: list[TracePoint] = []
+    offset = t0 - opts["t0"]
     out = solve_highs(
         c,
         A,
@@ -211,28 +277,159 @@ def worst_case(
         col_lo,
         col_up,
         integ,
-        time_limit=max(0.1, t0 + time_limit - time.perf_counter()),
-        threads=threads,
-        mip_gap=mip_gap,
-        start=start,
+        time_limit=max(0.01, deadline - time.perf_counter()),
+        threads=opts["threads"],
+        mip_gap=opts["mip_gap"],
+        start=x_start,
         on_progress=lambda pt: trace.append(
-            TracePoint(pt.seconds, -pt.incumbent, -pt.bound, pt.source)
+            TracePoint(pt.seconds + offset, -pt.incumbent, -pt.bound, pt.source, pt.nodes)
         ),
     )
-    cands = [x_start]
-    if out.values is not None:
-        cands.append(np.clip(out.values[m.x_cols], lo, up))
-    vals_ = [float(np.abs(net.forward(x) - t).sum()) for x in cands]
-    i = int(np.argmax(vals_))
-    worst, objective = cands[i], vals_[i]
+    x = None if out.values is None else box.snap(out.values[m.x_cols])
     bound = -out.bound if np.isfinite(out.bound) else np.inf
-    bound = max(bound, objective)
+    return _Part("milp", out.status, x, bound, int(integ.sum()), trace, 0, out.message)
+
+
+def _solve_bab(net, t, box: _Box, start: np.ndarray, opts: dict, deadline: float) -> _Part:
+    """The input-splitting search :func:`nsmlib.bab.worst.worst_bab` on ``box``."""
+    t0 = time.perf_counter()
+    r = worst_bab(
+        net,
+        t,
+        box.lower,
+        box.upper,
+        steps=box.steps,
+        origin=box.origin,
+        time_limit=max(deadline - t0, 1e-3),
+        mip_gap=opts["mip_gap"],
+        threads=opts["threads"] or 1,
+        seed=opts["seed"],
+        starts=start[None],
+        ascent_starts=0,
+    )
+    offset = t0 - opts["t0"]
+    trace = [
+        TracePoint(p.seconds + offset, p.incumbent, p.bound, p.source, p.nodes) for p in r.trace
+    ]
+    return _Part("bab", r.status, r.x, r.bound, 0, trace, r.nodes, r.message)
+
+
+def worst_case(
+    network,
+    design,
+    target,
+    eps: float,
+    lower=0.0,
+    upper=1.0,
+    time_limit: float = 60.0,
+    threads: int | None = None,
+    mip_gap: float = 1e-4,
+    bounds: str = "auto",
+    seed: int = 0,
+    method: str = "auto",
+    grid=None,
+) -> RobustnessResult:
+    r"""The provably worst L1 deviation from ``target`` within ``eps`` of ``design``.
+
+    Parameters
+    ----------
+    network
+        A :class:`~nsmlib.network.NetworkDefinition`, a model file or a shipped surrogate's name.
+    design
+        :math:`\hat x`, ``(n,)``, inside ``[lower, upper]``.
+    target
+        :math:`t`, ``(K,)``.
+    eps
+        The perturbation per coordinate, :math:`\epsilon > 0`.
+    lower, upper
+        The design box (scalars or ``(n,)``); :math:`B` is clipped to it.
+    time_limit
+        Wall seconds for everything (bounds, starting designs and the solve).
+    threads
+        Solver threads (HiGHS; torch threads for the branch-and-bound), capped at the cores.
+    mip_gap
+        Relative gap at which the worst case counts as certified.
+    bounds
+        Bound method of the MILP's big-M constants (:func:`nsmlib.bounds.compute_bounds`).
+    seed
+        Seeds the gradient ascent that gives the first worst design.
+    method
+        ``auto`` (the rule of the module docstring), ``bab`` (:mod:`nsmlib.bab.worst` only) or
+        ``milp`` (HiGHS on the MILP only).
+    grid
+        Grid steps per input over ``[lower, upper]`` as in :func:`nsmlib.invert` (``0``:
+        continuous): perturbed designs stay on the grid, :math:`x \in B \cap \mathcal G`.
+    """
+    t0 = time.perf_counter()
+    deadline = t0 + validate.time_limit(time_limit, "time limit")
+    if method not in METHODS:
+        raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    net = read_network(network)
+    t = check_targets(net, target)[0]
+    x0, eps, box, note = _perturbation_box(net, design, eps, lower, upper, grid)
+    threads, capped = validate.threads(threads)
+    note = "; ".join(v for v in (capped, note) if v)
+    opts = {
+        "threads": threads,
+        "mip_gap": validate.gap(mip_gap),
+        "bounds": bounds,
+        "seed": seed,
+        "t0": t0,
+    }
+    free = int(np.sum(box.upper > box.lower))
+    chosen = method if method != "auto" else ("bab" if free <= BAB_MAX_INPUTS else "milp")
+    start = _start(net, t, x0, box, seed, t0 + 0.1 * (deadline - t0))
+    if chosen == "milp":
+        parts = [_solve_milp(net, t, box, start, opts, deadline)]
+    elif method == "bab":
+        parts = [_solve_bab(net, t, box, start, opts, deadline)]
+    else:
+        share = time.perf_counter() + BAB_SHARE * (deadline - time.perf_counter())
+        parts = [_solve_bab(net, t, box, start, opts, share)]
+        if parts[0].status != "optimal":
+            parts.append(_solve_milp(net, t, box, parts[0].x, opts, deadline))
+    return _combine(net, t, x0, eps, start, parts, opts["mip_gap"], note, t0)
+
+
+def _start(net, t, x0, box: _Box, seed: int, deadline: float) -> np.ndarray:
+    """The worst of the design itself and a short gradient ascent inside the box."""
+    cands = box.snap(
+        np.vstack([x0, ascent(net, t, box.lower, box.upper, seed=seed, deadline=deadline)])
+    )
+    vals = np.abs(net.forward(cands) - t).sum(axis=1)
+    return cands[int(np.argmax(vals))]
+
+
+def _merged_trace(parts: list[_Part]) -> list[TracePoint]:
+    """The parts' traces in order, each later point kept no worse than what came before it
+    (the worst design found and the smallest bound so far both hold)."""
+    out: list[TracePoint] = []
+    inc, bnd = -np.inf, np.inf
+    for p in parts:
+        for pt in p.trace:
+            inc, bnd = max(inc, pt.incumbent), min(bnd, pt.bound)
+            out.append(TracePoint(pt.seconds, inc, bnd, pt.source, pt.nodes))
+    return out
+
+
+def _combine(net, t, x0, eps, start, parts: list[_Part], mip_gap, note, t0) -> RobustnessResult:
+    """One result from the searches that ran: the worst design, the least bound."""
+    cands = [start] + [p.x for p in parts if p.x is not None]
+    vals = [float(np.abs(net.forward(x) - t).sum()) for x in cands]
+    i = int(np.argmax(vals))
+    worst, objective = cands[i], vals[i]
+    bound = max(min(p.bound for p in parts), objective)
     gap = relative_gap(bound, objective) if np.isfinite(bound) else float("inf")
-    status = out.status
-    if status in ("time_limit", "interrupted") and gap == 0.0:
+    status = parts[-1].status
+    if status in ("time_limit", "interrupted") and gap <= max(mip_gap, 1e-9) * 1.0001:
         status = "optimal"
     if status == "optimal" and gap > max(mip_gap, 1e-9) * 1.0001:
         status = "time_limit"
+    if len(parts) == 2:
+        first = parts[0]
+        how = "the MILP certified it" if status == "optimal" else "neither certified it"
+        msg = f"branch-and-bound ({first.nodes} nodes, {first.message}), then the MILP; {how}"
+        note = f"{note}; {msg}" if note else msg
     return RobustnessResult(
         status=status,
         design=x0,
@@ -244,9 +441,11 @@ def worst_case(
         prediction=net.forward(worst),
         seconds=time.perf_counter() - t0,
         eps=float(eps),
-        binaries=int(integ.sum()),
-        trace=trace,
+        binaries=int(sum(p.binaries for p in parts)),
+        trace=_merged_trace(parts),
         message=note,
+        method="+".join(p.method for p in parts),
+        nodes=int(sum(p.nodes for p in parts)),
     )
 
 

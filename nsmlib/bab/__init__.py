@@ -40,12 +40,32 @@ at the midpoint; a gridded input is split between neighbouring grid points,
 open bound is there.  A node without free continuous inputs and with few grid points is
 evaluated at all of them (status ``point``).
 
-Selection, sums and general linear constraints raise :class:`UnsupportedByBab` (use the MILP).
+**Linear rows.** A fixed total, :math:`A_{ub} x \le b_{ub}` and :math:`A_{eq} x = b_{eq}`
+narrow every box by propagation (boxes they cannot meet are closed ``infeasible``), enter each
+node's bound through a Lagrangian over the box and the rows, and hold for every candidate design
+(projected onto them and the grid first); see :mod:`nsmlib.bab.search`.
+
+Selection raises :class:`UnsupportedByBab`: :mod:`nsmlib.methods.decomposition` searches one
+subset of inputs at a time instead.
+
+**Robustness.** :func:`worst_bab` (:mod:`nsmlib.bab.worst`, returning a :class:`WorstResult`)
+is the same input-splitting search maximising :math:`\|F(x) - t\|_1` over a box, for
+:func:`nsmlib.robustness.worst_case`.
 """
 
 from __future__ import annotations
 
 from nsmlib.bab.solver import BabResult, UnsupportedByBab, branch_and_bound, solve_box
 from nsmlib.bab.tree import Node, Tree
+from nsmlib.bab.worst import WorstResult, worst_bab
 
-__all__ = ["BabResult", "Node", "Tree", "UnsupportedByBab", "branch_and_bound", "solve_box"]
+__all__ = [
+    "BabResult",
+    "Node",
+    "Tree",
+    "UnsupportedByBab",
+    "WorstResult",
+    "branch_and_bound",
+    "solve_box",
+    "worst_bab",
+]
