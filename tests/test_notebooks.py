@@ -52,6 +52,8 @@ QUICK: dict[str, dict] = {
         "TIME_LIMIT_INTEGER": 4.0,
         "T_MAX": 0.02,
         "SEARCH_STEPS": 100,
+        "N_STACKS": 2,
+        "N_RANDOM": 2000,
     },
     "07-robustness.ipynb": {
         "N_STARTS": 12,

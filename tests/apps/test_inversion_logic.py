@@ -282,3 +282,25 @@ def test_target_vs_prediction_and_design_builders():
     assert {t.name for t in dash.data} >= {rp.TARGET, rp.INCUMBENT, rp.DESIGN, rp.RESIDUAL}
     with pytest.raises(ValueError):
         rp.design_bars([0.1, 0.2], 0.0, 1.0, names=["only one"])
+
+
+@pytest.mark.parametrize(
+    ("name", "method"), [("contoning-11ink", "bab"), ("photonics-4shell", "enumeration")]
+)
+def test_discrete_cases_close_a_real_gap(name, method):
+    """Contoning (integer stacks summing to 30) goes to the branch-and-bound, whose bound rises
+    above 0 while the app watches; the nanosphere's 10 nm grid is enumerated and certified."""
+    app = InversionApp(surrogate=name, preset="simulated", seed=0, time_limit=30)
+    res = app.solve(blocking=True)
+    assert res.method == method, res.summary()
+    s = app.surrogate
+    assert s.network.input_size == len(res.x)
+    cons = s.design_constraints()
+    steps = (s.upper - s.lower) / cons["grid"]
+    assert np.allclose((res.x - s.lower) / steps, np.round((res.x - s.lower) / steps))
+    if "total" in cons:
+        assert res.x.sum() == pytest.approx(cons["total"])
+    bounds = [p.bound for p in res.trace if math.isfinite(p.bound)]
+    assert bounds and bounds[-1] > 0.0 and res.gap < 1.0, res.summary()
+    assert res.bound <= res.objective + 1e-9
+    assert np.allclose(app.dashboard.trace(rp.BOUND).y[-1], res.bound, rtol=1e-6) or res.certified
