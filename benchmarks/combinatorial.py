@@ -7,8 +7,8 @@
    (``benchmarks/peers.py``) with the same limit, each answer beside the true stack's objective
    and the best of 20,000 random stacks (the issue's baseline).
 2. **Selection** (``benchmarks/selection_decomposition.py``) and **robustness**
-   (``benchmarks/robustness_bab.py``) are run through their own scripts and their tables are
-   included when ``--with-others`` is given.
+   (``benchmarks/robustness_bab.py``) are the suite's other two parts: run them by their own
+   scripts, which write ``results/selection-<date>.md`` and ``results/robustness-<date>.md``.
 
     python benchmarks/combinatorial.py                        # 16 targets, 30 s
     python benchmarks/combinatorial.py --targets 4 --time-limit 10 --peers bab,milp
@@ -56,7 +56,8 @@ def run_nsmlib(net, target, method: str, time_limit: float) -> dict:
 
 
 def run_omlt(problem, target, time_limit: float) -> dict:
-    from peers import omlt_available, run_omlt as omlt
+    from peers import omlt_available
+    from peers import run_omlt as omlt
 
     ok, why = omlt_available()
     if not ok:
@@ -94,8 +95,10 @@ def contoning_table(count: int, time_limit: float, peers: list[str], seed: int) 
         best_rand = random_best(net, t, rand)
         line = f"| {j} | {fmt(true)} | {fmt(best_rand)} |"
         for p in peers:
-            res = run_omlt(problem, t, time_limit) if p == "omlt" else run_nsmlib(
-                net, t, p, time_limit
+            res = (
+                run_omlt(problem, t, time_limit)
+                if p == "omlt"
+                else run_nsmlib(net, t, p, time_limit)
             )
             obj = res.get("objective")
             cert = bool(res.get("certified"))
