@@ -18,7 +18,7 @@ import torch
 
 from nsmlib.bab.reduce import eliminate
 from nsmlib.bab.search import Search
-from nsmlib.bab.tree import Tree
+from nsmlib.bab.tree import Tree, stop_status
 from nsmlib.bounds.crown import TorchNet
 from nsmlib.design import DesignSpace, InfeasibleDesignError, check_targets
 from nsmlib.design.rows import LinearRows
@@ -301,14 +301,7 @@ def _result(network, T, searches, tree, trace, reason, abs_gap, t0, net, reducti
         X = reduction.lift(X)
     objective = float(np.abs(network.forward(X) - T).sum())
     bound = min(float(sum(s.bound() for s in searches)), objective)
-    done = all(s.certified() for s in searches)
-    if done:
-        status, message = "optimal", "certified: gap within tolerance"
-    elif reason == "stopped":
-        status, message = "interrupted", "stopped from outside"
-    else:
-        status = "time_limit"
-        message = "node limit reached" if reason == "node limit" else "time limit reached"
+    status, message = stop_status(all(s.certified() for s in searches), reason)
     return BabResult(
         status,
         X,

@@ -72,6 +72,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
+from nsmlib.bab.tree import stop_status
 from nsmlib.bab.worst_bounds import node_bounds
 from nsmlib.bounds.crown import DTYPE, TorchNet
 from nsmlib.design import check_targets
@@ -539,13 +540,7 @@ def _result(network, t, search: _WorstSearch, trace, reason, abs_gap, t0) -> Wor
     x = search.x
     objective = float(np.abs(network.forward(x) - t).sum())
     bound = max(search.bound(), objective)
-    if search.certified():
-        status, message = "optimal", "certified: gap within tolerance"
-    elif reason == "stopped":
-        status, message = "interrupted", "stopped from outside"
-    else:
-        status = "time_limit"
-        message = "node limit reached" if reason == "node limit" else "time limit reached"
+    status, message = stop_status(search.certified(), reason)
     return WorstResult(
         status,
         x,
