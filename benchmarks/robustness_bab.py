@@ -18,10 +18,8 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import os
-import platform
 import shlex
 import sys
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -106,16 +104,15 @@ def table(rows: list[dict]) -> list[str]:
 
 
 def machine() -> str:
-    cpu = platform.processor() or "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    vers = ", ".join(f"{p} {metadata.version(p)}" for p in ("highspy", "torch", "numpy"))
-    return f"{os.cpu_count()} cores, {cpu}; Python {platform.python_version()}, {vers}"
+    """The machine line of the report, from the suite's description of the machine."""
+    sys.path.insert(0, str(HERE.parent))
+    from benchmarks.suite import machine as describe
+
+    m = describe()
+    return (
+        f"{m['cores']} cores, {m['cpu']}; Python {m['python']}, highspy {m['highspy']}, "
+        f"torch {m['torch']}, nsmlib {m['nsmlib']}"
+    )
 
 
 def main(argv=None) -> int:
