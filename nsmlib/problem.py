@@ -26,13 +26,13 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from nsmlib.bounds import NetworkBounds, compute_bounds
 from nsmlib.design import DesignSpace, InfeasibleDesignError, as_design_space, check_targets
 from nsmlib.errors import DimensionError, InputError
-from nsmlib.formulation.design_rows import InverseMilp, build_inverse_milp
 from nsmlib.heuristics.polish import polish
 from nsmlib.heuristics.start import starting_designs
 from nsmlib.io import read_network
@@ -40,6 +40,9 @@ from nsmlib.methods import BAB_MAX_INPUTS, BAB_SHARE, METHODS, SolveClock, Solve
 from nsmlib.methods.answer import infeasible
 from nsmlib.methods.enumeration import grid_size
 from nsmlib.result import ABS_GAP, InversionResult, TracePoint
+
+if TYPE_CHECKING:  # the formulation (scipy.sparse) loads when a MILP is built
+    from nsmlib.formulation.design_rows import InverseMilp
 
 __all__ = [
     "BAB_MAX_INPUTS",
@@ -137,6 +140,8 @@ class InverseProblem:
     def milp(self) -> InverseMilp:
         """The MILP as sparse matrices (built on first use)."""
         if self._milp is None:
+            from nsmlib.formulation.design_rows import build_inverse_milp
+
             self._milp = build_inverse_milp(self.network, self.bounds, self.targets, self.space)
         return self._milp
 

@@ -1,4 +1,4 @@
-r"""Certified inverse design by branch-and-bound over input boxes, with CROWN bounds in torch.
+r"""Certified inverse design by branch-and-bound over input boxes, with CROWN bounds in numpy.
 
 The problem is :math:`\min_{x \in \mathcal X} \|F(x) - t\|_1` over a box
 :math:`\mathcal X = [\underline x, \overline x]` (inputs may be fixed or on grids).

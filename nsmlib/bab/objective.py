@@ -4,7 +4,8 @@ The objective's bound uses a sign vector :math:`s \in [-1, 1]^K`:
 :math:`\|F(x) - t\|_1 \ge s^\top (F(x) - t)`, and one backward pass of the row :math:`s^\top W^L`
 bounds :math:`\min_x s^\top F(x)`; :func:`objective_bound` improves :math:`s` (and the lower
 slopes :math:`\alpha` of that pass) by projected gradient ascent, every iterate being a valid
-bound.
+bound; the gradient of the bound in :math:`(s, \alpha)` is taken by hand through the backward
+pass (:func:`_final_pass`).
 The layer bounds come from :mod:`nsmlib.bounds.crown`.
 
 With linear design rows :math:`r^{lo} \le A x \le r^{up}` (:mod:`nsmlib.design.rows`) the final
@@ -25,15 +26,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import torch
+import numpy as np
 
 from nsmlib.bounds.crown import (
     DTYPE,
+    ArrayNet,
+    ArrayRows,
     LayerBounds,
-    TorchNet,
-    TorchRows,
-    backward,
-    concretise,
     concretise_rows,
     relaxation,
 )
@@ -59,59 +58,113 @@ class ObjectiveBound:
         the Lagrangian's minimiser).
     alpha
         The lower slopes of the final pass that gave it, one ``(B, m_k)`` per ReLU layer.
+    beta
+        The split constraints' multipliers :math:`\beta \ge 0` of that pass, one
+        ``(B, m_k)`` per ReLU layer (zero where no phase is fixed).
+    hidden
+        The coefficients :math:`\lambda^j` of that pass on each ReLU layer's output
+        ``(B, m_j)``: how much each neuron's relaxation costs the bound (ReLU branching).
     """
 
-    value: torch.Tensor
-    s: torch.Tensor
-    lam: torch.Tensor
-    corner: torch.Tensor
-    alpha: list[torch.Tensor]
+    value: np.ndarray
+    s: np.ndarray
+    lam: np.ndarray
+    corner: np.ndarray
+    alpha: list[np.ndarray]
+    beta: list[np.ndarray] | None = None
+    hidden: list[np.ndarray] | None = None
 
 
 def _fixed_relaxation(bounds: LayerBounds, top: int):
     """The parts of each ReLU layer's relaxation that do not depend on :math:`\\alpha`."""
     out = []
     for lo, up in zip(bounds.lower[: top + 1], bounds.upper[: top + 1], strict=True):
-        _, slope, c_u = relaxation(lo, up, torch.zeros_like(lo))
+        _, slope, c_u = relaxation(lo, up, np.zeros_like(lo))
         unstable = (lo < 0.0) & (up > 0.0)
-        out.append((unstable, (lo >= 0.0).to(DTYPE), slope, c_u))
+        out.append((unstable, (lo >= 0.0).astype(DTYPE), slope, c_u))
     return out
 
 
-def _with_rows(lam_x, const, xl, xu, rows: TorchRows | None):
+def _with_rows(lam_x, const, xl, xu, rows: ArrayRows | None):
     """Value ``(B,)`` and coefficients ``(B, n)`` of ``lam_x x + const`` minimised over the box
     (and the rows, through their Lagrangian)."""
     if rows is None:
-        return concretise(lam_x.unsqueeze(1), const.unsqueeze(1), xl, xu)[:, 0], lam_x
-    val, lam = concretise_rows(lam_x.unsqueeze(1), const.unsqueeze(1), xl, xu, rows)
+        val = const + (np.maximum(lam_x, 0.0) * xl).sum(-1) + (np.minimum(lam_x, 0.0) * xu).sum(-1)
+        return val, lam_x
+    val, lam = concretise_rows(lam_x[:, None, :], const[:, None], xl, xu, rows)
     return val[:, 0], lam[:, 0]
 
 
-def _final_pass(net, s, alphas, fixed, t, xl, xu, rows=None):
+def _final_pass(
+    net: ArrayNet, s, alphas, fixed, t, xl, xu, rows=None, grad: bool = False, split=None
+):
+    r"""The bound of :math:`\min_x s^\top (F(x) - t)` with lower slopes ``alphas``, one row per
+    box: ``(value (B,), coefficients (B, n), coefficients with the rows' multipliers (B, n),
+    gradients, hidden)``; the gradients ``(d/ds (B, K), [d/d alpha_j (B, m_j)],
+    [d/d beta_j (B, m_j)])`` when ``grad``, and ``hidden`` the coefficients on every ReLU
+    layer's output.
+
+    ``split = (phases, betas)`` adds the ReLU splits' constraints :math:`\phi_i z_i \ge 0`
+    (:math:`\phi_i = \pm 1`) with multipliers :math:`\beta_i \ge 0` (beta-CROWN, Wang et al.
+    2021): on the split box :math:`s^\top (F - t) \ge s^\top (F - t) - \sum_i \beta_i \phi_i
+    z_i`, so the coefficients on :math:`z^j` become :math:`\lambda' - \beta \odot \phi` and the
+    bound stays valid for every :math:`\beta \ge 0`.
+
+    Going down, layer :math:`j` maps the coefficients :math:`\lambda` on :math:`h^j` to
+    :math:`\lambda' = \lambda a_l + \lambda^- (a_u - a_l)` on :math:`z^j`, adds
+    :math:`\lambda^- c_u + \lambda' b^j` to the constant and passes :math:`\lambda' W^j` on.
+    The gradient runs back up with the multipliers held (as in the bound's definition, any
+    :math:`\mu` is valid): :math:`\partial / \partial \lambda_x` is the minimising corner, and
+    :math:`\partial \lambda' / \partial \alpha = \lambda^+` on the unstable neurons.
+    """
     top = net.num_layers - 2
-    relax = [
-        (torch.where(unstable, a, active), slope, c_u)
-        for (unstable, active, slope, c_u), a in zip(fixed, alphas, strict=True)
-    ]
-    lam = (s @ net.W[-1]).unsqueeze(1)
-    const = (s * (net.b[-1] - t)).sum(-1, keepdim=True)
-    lam_x, const = backward(net, lam, const, relax, top)
-    val, lam_mu = _with_rows(lam_x[:, 0, :], const[:, 0], xl, xu, rows)
-    return val, lam_x[:, 0, :], lam_mu
+    lam = s @ net.W[-1]
+    const = (s * (net.b[-1] - t)).sum(-1)
+    saved = [None] * (top + 1)
+    for j in range(top, -1, -1):
+        unstable, active, slope, c_u = fixed[j]
+        a_l = np.where(unstable, alphas[j], active)
+        neg = np.minimum(lam, 0.0)
+        const = const + (neg * c_u).sum(-1)
+        lam2 = lam * a_l + neg * (slope - a_l)
+        if split is not None:
+            lam2 = lam2 - split[1][j] * split[0][j]
+        const = const + lam2 @ net.b[j]
+        saved[j] = (lam, a_l)
+        lam = lam2 @ net.W[j]
+    val, lam_mu = _with_rows(lam, const, xl, xu, rows)
+    hidden = [v[0] for v in saved]
+    if not grad:
+        return val, lam, lam_mu, None, hidden
+    g = np.where(lam_mu >= 0.0, xl, xu)  # d val / d lam_x
+    g_alpha, g_beta = [], []
+    for j in range(top + 1):
+        lam_j, a_l = saved[j]
+        unstable, _, slope, c_u = fixed[j]
+        g2 = g @ net.WT[j] + net.b[j]  # d val / d lam'
+        g_alpha.append(np.where(unstable, g2 * np.maximum(lam_j, 0.0), 0.0))
+        if split is not None:
+            g_beta.append(-g2 * split[0][j])
+        neg = lam_j < 0.0
+        g = g2 * np.where(neg, slope, a_l) + np.where(neg, c_u, 0.0)
+    g_s = g @ net.WT[-1] + (net.b[-1] - t)
+    return val, lam, lam_mu, (g_s, g_alpha, g_beta), hidden
 
 
 def objective_bound(
-    net: TorchNet,
+    net: ArrayNet,
     bounds: LayerBounds,
-    xl: torch.Tensor,
-    xu: torch.Tensor,
-    t: torch.Tensor,
-    s0: torch.Tensor,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    t: np.ndarray,
+    s0: np.ndarray,
     steps: int = 10,
     lr: float = 0.1,
     optimise_alpha: bool = True,
-    alpha0: list[torch.Tensor] | None = None,
-    rows: TorchRows | None = None,
+    alpha0: list[np.ndarray] | None = None,
+    rows: ArrayRows | None = None,
+    phases: list[np.ndarray] | None = None,
+    beta0: list[np.ndarray] | None = None,
 ) -> ObjectiveBound:
     r"""The best of ``steps`` projected Adam iterates of the sign-vector bound.
 
@@ -134,55 +187,80 @@ def objective_bound(
     rows
         Linear design rows: the bound then holds over the box and the rows (the module
         docstring's Lagrangian), and ``lam`` includes their multipliers.
+    phases
+        The boxes' fixed ReLU phases (as given to :func:`layer_bounds`, whose ``bounds`` must
+        hold them): the bound then holds on the box's points where the phases hold, and their
+        multipliers :math:`\beta` (:func:`_final_pass`) are ascended with :math:`s` and
+        :math:`\alpha`.
+    beta0
+        Starting multipliers, one ``(B, m_k)`` per ReLU layer (default 0).
     """
+    xl = np.asarray(xl, dtype=DTYPE)
+    xu = np.asarray(xu, dtype=DTYPE)
+    t = np.asarray(t, dtype=DTYPE)
     if net.num_layers == 1:  # an affine network: no ReLU to relax
-        s = s0.clamp(-1.0, 1.0)
+        s = np.clip(s0, -1.0, 1.0)
         lam = s @ net.W[0]
         val, lam_mu = _with_rows(lam, (s * (net.b[0] - t)).sum(-1), xl, xu, rows)
-        return ObjectiveBound(val, s, lam, torch.where(lam_mu >= 0, xl, xu), [])
+        return ObjectiveBound(val, s, lam, np.where(lam_mu >= 0, xl, xu), [])
     n_relu = net.num_layers - 1
     lows, ups = bounds.lower[:n_relu], bounds.upper[:n_relu]
-    s = s0.clamp(-1.0, 1.0).detach().clone()
+    s = np.clip(np.asarray(s0, dtype=DTYPE), -1.0, 1.0)
     if alpha0 is None:
-        alphas = [(up > -lo).to(DTYPE) for lo, up in zip(lows, ups, strict=True)]
+        alphas = [(up > -lo).astype(DTYPE) for lo, up in zip(lows, ups, strict=True)]
     else:
-        alphas = [a.detach().clamp(0.0, 1.0).clone() for a in alpha0]
+        alphas = [np.clip(np.asarray(a, dtype=DTYPE), 0.0, 1.0) for a in alpha0]
     fixed = _fixed_relaxation(bounds, n_relu - 1)
-    params = [s] + (alphas if optimise_alpha else [])
-    if steps > 0:
-        for p in params:
-            p.requires_grad_(True)
+    split = None
+    if phases is not None and any(p.any() for p in phases):
+        ph = [np.asarray(p, dtype=DTYPE) for p in phases]
+        if beta0 is None:
+            betas = [np.zeros_like(p) for p in ph]
+        else:
+            betas = [
+                np.where(p != 0, np.maximum(b, 0.0), 0.0) for p, b in zip(ph, beta0, strict=True)
+            ]
+        split = (ph, betas)
+    params = [s] + (alphas if optimise_alpha else []) + ([] if split is None else split[1])
     adam = _Adam(params, lr)
-    best_val = best_s = best_lam = None
+    best_val = best_s = best_lam = best_mu = None
     best_alpha = alphas
+    best_beta = None if split is None else split[1]
+    best_hidden = None
     for it in range(steps + 1):
         grad_on = it < steps
-        with torch.set_grad_enabled(grad_on):
-            val, lam, lam_mu = _final_pass(net, s, alphas, fixed, t, xl, xu, rows)
-        with torch.no_grad():
-            v = val.detach()
-            if best_val is None:
-                best_val, best_s, best_lam = v.clone(), s.detach().clone(), lam.detach().clone()
-                best_mu = lam_mu.detach().clone()
-                best_alpha = [a.detach().clone() for a in alphas]
-            else:
-                better = v > best_val
-                best_val = torch.where(better, v, best_val)
-                col = better.unsqueeze(1)
-                best_s = torch.where(col, s.detach(), best_s)
-                best_lam = torch.where(col, lam.detach(), best_lam)
-                best_mu = torch.where(col, lam_mu.detach(), best_mu)
-                best_alpha = [
-                    torch.where(col, a.detach(), ba)
-                    for a, ba in zip(alphas, best_alpha, strict=True)
+        val, lam, lam_mu, grads, hidden = _final_pass(
+            net, s, alphas, fixed, t, xl, xu, rows, grad_on, split
+        )
+        if best_val is None:
+            best_val, best_s, best_lam, best_mu = val, s.copy(), lam, lam_mu
+            best_alpha = [a.copy() for a in alphas]
+            best_hidden = hidden
+            if split is not None:
+                best_beta = [b.copy() for b in split[1]]
+        else:
+            better = val > best_val
+            best_val = np.where(better, val, best_val)
+            col = better[:, None]
+            best_s = np.where(col, s, best_s)
+            best_lam = np.where(col, lam, best_lam)
+            best_mu = np.where(col, lam_mu, best_mu)
+            best_alpha = [np.where(col, a, ba) for a, ba in zip(alphas, best_alpha, strict=True)]
+            best_hidden = [np.where(col, h, bh) for h, bh in zip(hidden, best_hidden, strict=True)]
+            if split is not None:
+                best_beta = [
+                    np.where(col, b, bb) for b, bb in zip(split[1], best_beta, strict=True)
                 ]
         if not grad_on:
             break
-        grads = torch.autograd.grad(val.sum(), params)
-        with torch.no_grad():
-            adam.ascend(grads)
-            s.clamp_(-1.0, 1.0)
-            for a in alphas:
-                a.clamp_(0.0, 1.0)
-    corner = torch.where(best_mu >= 0, xl, xu)
-    return ObjectiveBound(best_val, best_s, best_lam, corner, best_alpha)
+        g_s, g_alpha, g_beta = grads
+        adam.ascend([g_s] + (g_alpha if optimise_alpha else []) + g_beta)
+        np.clip(s, -1.0, 1.0, out=s)
+        for a in alphas:
+            np.clip(a, 0.0, 1.0, out=a)
+        if split is not None:
+            for b, p in zip(split[1], split[0], strict=True):
+                np.maximum(b, 0.0, out=b)
+                b[p == 0] = 0.0
+    corner = np.where(best_mu >= 0, xl, xu)
+    return ObjectiveBound(best_val, best_s, best_lam, corner, best_alpha, best_beta, best_hidden)

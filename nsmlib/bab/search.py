@@ -20,11 +20,10 @@ import itertools
 import time
 
 import numpy as np
-import torch
 
 from nsmlib.bab.objective import objective_bound
 from nsmlib.bab.tree import Node, Tree
-from nsmlib.bounds.crown import DTYPE, TorchNet, TorchRows, layer_bounds
+from nsmlib.bounds.crown import ArrayNet, ArrayRows, layer_bounds
 from nsmlib.heuristics.lattice import lattice_descent
 from nsmlib.heuristics.polish import polish, solve_piece
 
@@ -35,6 +34,21 @@ of them (status ``point``)."""
 LP_SLACK = 1e-9
 """Relative slack taken off an LP's optimum before it serves as a bound (LP tolerances)."""
 
+RELU_SPLIT_INPUTS = 8
+"""With ``split="auto"``, a node with more free continuous inputs than this splits a ReLU
+instead of an input (boxes in many dimensions shrink too slowly to become linear; gridded inputs
+do not count: their boxes end in a few grid points, which input splits reach much sooner)."""
+
+RELU_BOUND_STEPS = 50
+"""Ascent steps of the node bound on boxes with fixed ReLU phases (their multipliers
+:math:`\beta` start at 0 and need them: on a 12-input net, 10 steps left the bound at 40 % of
+the optimum after 20 s, 50 certified it in 2 s)."""
+
+SPLITS = ("auto", "input", "relu")
+r"""What a node may split: ``input`` (a box in two), ``relu`` (an unstable neuron's two phases,
+:math:`z_i \le 0` and :math:`z_i \ge 0`, on the same box) or ``auto`` (ReLUs beyond
+:data:`RELU_SPLIT_INPUTS` free continuous inputs)."""
+
 
 class Search:
     """State of the search for one target.
@@ -42,7 +56,7 @@ class Search:
     Parameters
     ----------
     net
-        The network's tensors (:class:`~nsmlib.bounds.crown.TorchNet`).
+        The network's arrays (:class:`~nsmlib.bounds.crown.ArrayNet`).
     target
         ``(K,)``.
     lower, upper
@@ -53,11 +67,13 @@ class Search:
         Where nodes are recorded (``None``: nothing kept beyond the open nodes).
     rows
         The design's linear rows (:class:`~nsmlib.design.rows.LinearRows`), or ``None``.
+    split
+        One of :data:`SPLITS`.
     """
 
     def __init__(
         self,
-        net: TorchNet,
+        net: ArrayNet,
         target: np.ndarray,
         lower: np.ndarray,
         upper: np.ndarray,
@@ -75,11 +91,11 @@ class Search:
         branching: str = "hybrid",
         ratio: float = 4.0,
         rows=None,
+        split: str = "auto",
     ) -> None:
         self.net = net
         self.network = net.network
         self.t = np.asarray(target, dtype=np.float64)
-        self.tt = torch.as_tensor(self.t, dtype=DTYPE)
         self.lower, self.upper = lower, upper
         self.origin, self.steps = origin, steps
         self.grid = steps > 0
@@ -92,8 +108,10 @@ class Search:
         self.bound_steps = bound_steps
         self.lr = lr
         self.branching, self.ratio = branching, ratio
+        self.split = split
+        self.sizes = [w.shape[0] for w in net.W[:-1]]
         self.rows = rows if rows is not None and rows.m else None
-        self.trows = TorchRows.of(self.rows)
+        self.trows = ArrayRows.of(self.rows)
         self.heap: list[tuple[float, int, int]] = []
         self.open: dict[int, tuple[Node, dict]] = {}
         self.closed_min = np.inf
@@ -147,11 +165,9 @@ class Search:
         return np.where(cont_free, np.inf, counts.prod(axis=1))
 
     def objective(self, X: np.ndarray) -> np.ndarray:
-        """:math:`\\|F(x) - t\\|_1` per row, in torch float64 (one thread, no BLAS pool);
-        ``inf`` for a design that breaks a linear row."""
-        with torch.no_grad():
-            Y = self.net.forward(torch.as_tensor(X, dtype=DTYPE))
-            vals = (Y - self.tt).abs().sum(-1).numpy()
+        """:math:`\\|F(x) - t\\|_1` per row (float64); ``inf`` for a design that breaks a
+        linear row."""
+        vals = np.abs(self.net.forward(X) - self.t).sum(-1)
         if self.rows is not None:
             vals = np.where(self.rows.feasible(X), vals, np.inf)
         return vals
@@ -230,8 +246,19 @@ class Search:
             parents.append((node, data))
         if not parents:
             return
-        boxes, owners = [], []
+        boxes, owners, extra = [], [], []
         for node, data in parents:
+            relu = self.relu_choice(node, data)
+            if relu is not None:  # the same box twice, with z_i <= 0 and z_i >= 0
+                k, i = relu
+                node.status, node.split_relu = "branched", (k, i)
+                boxes += [(node.lower.copy(), node.upper.copy())] * 2
+                owners += [(node, data), (node, data)]
+                for sign in (-1, 1):
+                    phase = [p.copy() for p in data["phase"]]
+                    phase[k][i] = sign
+                    extra.append({"phase": phase})
+                continue
             dim, left_up, right_lo = self.branch(node, data)
             node.status, node.split_dim, node.split_value = "branched", dim, left_up
             lu = node.upper.copy()
@@ -240,6 +267,7 @@ class Search:
             rl[dim] = right_lo
             boxes += [(node.lower.copy(), lu), (rl, node.upper.copy())]
             owners += [(node, data), (node, data)]
+            extra += [{}, {}]
         lo, up, ok = self.tighten(np.stack([b[0] for b in boxes]), np.stack([b[1] for b in boxes]))
         kids, infos = [], []
         for i, (node, data) in enumerate(owners):
@@ -248,9 +276,35 @@ class Search:
                 kid.bound, kid.status, kid.seconds = np.inf, "infeasible", self.seconds()
                 continue
             kids.append(kid)
-            infos.append(data | {"parent_bound": node.bound})
+            infos.append(data | {"parent_bound": node.bound} | extra[i])
         if kids:
             self.evaluate(kids, infos, deadline)
+
+    def relu_choice(self, node: Node, data: dict) -> tuple[int, int] | None:
+        r"""The unstable neuron to split, or ``None`` to split an input.
+
+        ReLUs are split (with ``split="relu"``, or ``"auto"`` beyond :data:`RELU_SPLIT_INPUTS`
+        free continuous inputs) while the node has unstable neurons, at the one whose
+        relaxation costs the bound most: :math:`|\lambda^k_i| \, \frac{-l_i u_i}{u_i - l_i}`,
+        its coefficient in the node's bound times the gap between the upper line and the ReLU
+        at the kink (BaBSR, Bunel et al. 2020, with the bound's own coefficients)."""
+        if self.split == "input" or data.get("grid_only") or "hidden" not in data:
+            return None
+        if self.split == "auto":
+            free = self.free(node.lower[None], node.upper[None])[0] & ~self.grid
+            if free.sum() <= RELU_SPLIT_INPUTS:
+                return None
+        best, choice = 0.0, None
+        for k, (lo, up, lam) in enumerate(zip(*data["prior"], data["hidden"], strict=False)):
+            unstable = (lo < 0) & (up > 0)
+            if not unstable.any():
+                continue
+            gap = np.where(unstable, -lo * up / np.where(unstable, up - lo, 1.0), 0.0)
+            score = np.abs(lam) * gap
+            i = int(np.argmax(score))
+            if score[i] > best or (choice is None and gap[i] > 0):
+                best, choice = float(score[i]), (k, i)
+        return choice
 
     def branch(self, node: Node, data: dict) -> tuple[int, float, float]:
         r"""Split dimension by :math:`|\lambda_i| (u_i - l_i)` (widest relative width if all 0)."""
@@ -315,37 +369,41 @@ class Search:
         B = len(nodes)
         lo = np.stack([n.lower for n in nodes])
         up = np.stack([n.upper for n in nodes])
-        xl = torch.as_tensor(lo, dtype=DTYPE)
-        xu = torch.as_tensor(up, dtype=DTYPE)
         prior = None
         n_relu = self.net.num_layers - 1
         if all(info is not None and "prior" in info for info in infos):
             prior = tuple(
-                [torch.stack([info["prior"][side][k] for info in infos]) for k in range(n_relu)]
+                [np.stack([info["prior"][side][k] for info in infos]) for k in range(n_relu)]
                 for side in (0, 1)
             )
-        with torch.no_grad():
-            lb = layer_bounds(self.net, xl, xu, prior=prior, design_rows=self.trows)
+        phases = None
+        if any(info is not None and "phase" in info for info in infos):
+            phases = [np.stack([self._phase(info)[k] for info in infos]) for k in range(n_relu)]
+        lb = layer_bounds(self.net, lo, up, prior=prior, design_rows=self.trows, phases=phases)
         centre = self.snap(0.5 * (lo + up), lo, up)
         if all(info is not None for info in infos):
-            s0 = torch.stack([info["s"] for info in infos])
+            s0 = np.stack([info["s"] for info in infos])
         else:
-            with torch.no_grad():
-                s0 = torch.sign(self.net.forward(torch.as_tensor(centre, dtype=DTYPE)) - self.tt)
-        alpha0 = None
+            s0 = np.sign(self.net.forward(centre) - self.t)
+        alpha0 = beta0 = None
         if all(info is not None and "alpha" in info for info in infos):
-            alpha0 = [torch.stack([info["alpha"][k] for info in infos]) for k in range(n_relu)]
+            alpha0 = [np.stack([info["alpha"][k] for info in infos]) for k in range(n_relu)]
+        if phases is not None and all(info is not None and "beta" in info for info in infos):
+            beta0 = [np.stack([info["beta"][k] for info in infos]) for k in range(n_relu)]
+        steps = self.bound_steps
+        if phases is not None and any(p.any() for p in phases):
+            steps = max(steps, RELU_BOUND_STEPS)
         ob = objective_bound(
-            self.net, lb, xl, xu, self.tt, s0, steps=self.bound_steps, lr=self.lr, alpha0=alpha0,
-            rows=self.trows,
+            self.net, lb, lo, up, self.t, s0, steps=steps, lr=self.lr, alpha0=alpha0,
+            rows=self.trows, phases=phases, beta0=beta0,
         )  # fmt: skip
-        corner = self.snap(ob.corner.numpy().copy(), lo, up)
+        corner = self.snap(ob.corner.copy(), lo, up)
         X = np.vstack([centre, corner])
         vals = self.objective(X).reshape(2, B)
         pick = np.argmin(vals, axis=0)
-        bounds = np.maximum(ob.value.numpy(), 0.0)
-        unstable = lb.unstable().numpy()
-        lam = ob.lam.numpy()
+        bounds = np.maximum(ob.value, 0.0)
+        unstable = lb.unstable()
+        lam = ob.lam
         now = self.seconds()
         for i, node in enumerate(nodes):
             node.best_x = X[pick[i] * B + i]
@@ -359,6 +417,9 @@ class Search:
             self.offer(nodes[best].best_x, nodes[best].best_value)
         free = self.free(lo, up)
         for i, node in enumerate(nodes):
+            if lb.empty is not None and lb.empty[i]:  # its ReLU phases hold nowhere in the box
+                node.bound, node.status = np.inf, "infeasible"
+                continue
             if node.bound >= self.incumbent - self.tol():
                 self.close(node, "pruned")
                 continue
@@ -367,10 +428,16 @@ class Search:
                 "alpha": [a[i] for a in ob.alpha],
                 "lam": lam[i],
                 "prior": ([t[i] for t in lb.lower], [t[i] for t in lb.upper]),
+                "hidden": [h[i] for h in ob.hidden] if ob.hidden is not None else None,
+                "phase": [p[i] for p in phases] if phases is not None else self._phase(None),
             }
+            if ob.beta is not None:
+                data["beta"] = [b[i] for b in ob.beta]
+            if data["hidden"] is None:
+                del data["hidden"]
             if node.unstable == 0 and time.perf_counter() < deadline:
                 grid_free = bool((free[i] & self.grid).any())
-                pattern = [(t[i] >= 0).numpy() for t in lb.lower]
+                pattern = [t[i] >= 0 for t in lb.lower]
                 sol = solve_piece(self.network, pattern, self.t, node.lower, node.upper, self.rows)
                 if sol is not None:
                     x, val = sol
@@ -389,6 +456,12 @@ class Search:
                         self.close(node, "pruned")
                         continue
             self.push(node, data)
+
+    def _phase(self, info: dict | None) -> list[np.ndarray]:
+        """A node's fixed ReLU phases (all free at the root)."""
+        if info is not None and "phase" in info:
+            return info["phase"]
+        return [np.zeros(m, dtype=np.int8) for m in self.sizes]
 
     def push(self, node: Node, data: dict) -> None:
         node.status = "open"

@@ -14,12 +14,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import torch
 
 from nsmlib.bab.reduce import eliminate
-from nsmlib.bab.search import Search
+from nsmlib.bab.search import SPLITS, Search
+from nsmlib.bab.threads import blas_threads
 from nsmlib.bab.tree import Tree, stop_status
-from nsmlib.bounds.crown import TorchNet
+from nsmlib.bounds.crown import ArrayNet
 from nsmlib.design import DesignSpace, InfeasibleDesignError, check_targets
 from nsmlib.design.rows import LinearRows
 from nsmlib.errors import DimensionError, InputError
@@ -59,8 +59,8 @@ class BabResult:
     message
         What stopped the search.
     outputs
-        ``(k, K)`` the search's own values of :math:`F` at ``x`` (its float64 torch forward
-        pass), for :attr:`nsmlib.InversionResult.forward_error`.
+        ``(k, K)`` the search's own values of :math:`F` at ``x`` (its float64 forward pass
+        over the reduced inputs), for :attr:`nsmlib.InversionResult.forward_error`.
     """
 
     status: str
@@ -120,9 +120,10 @@ def branch_and_bound(
     tree: Tree | None = None,
     threads: int = 1,
     inject: Callable[[], np.ndarray | None] | None = None,
+    split: str = "auto",
 ) -> BabResult:
-    r"""Certified :math:`\min_{x \in \mathcal X} \|F(x) - t\|_1` by input-splitting
-    branch-and-bound with CROWN bounds (see :mod:`nsmlib.bab`).
+    r"""Certified :math:`\min_{x \in \mathcal X} \|F(x) - t\|_1` by branch-and-bound over
+    input boxes and ReLU phases with CROWN bounds (see :mod:`nsmlib.bab`).
 
     Parameters
     ----------
@@ -157,12 +158,18 @@ def branch_and_bound(
         A :class:`~nsmlib.bab.tree.Tree` to record into (it fills while the search runs, so a
         live view can draw it); ``None`` makes a new one.
     threads
-        torch threads during the search.
+        BLAS threads during the search (:func:`~nsmlib.bab.threads.blas_threads`).
     inject
         Asked between batches for designs ``(k, n)`` found elsewhere (the neural adjoint of
         :mod:`nsmlib.methods.hybrid`), or ``None``; each that improves a target's incumbent is
         taken, and the trace records it with source ``adjoint``.
+    split
+        What nodes split (:data:`nsmlib.bab.search.SPLITS`): ``auto`` splits inputs on boxes of
+        at most :data:`~nsmlib.bab.search.RELU_SPLIT_INPUTS` free continuous inputs and
+        unstable ReLUs beyond, ``input`` and ``relu`` only those.
     """
+    if split not in SPLITS:
+        raise InputError(f"split must be one of {SPLITS}, got {split!r}")
     t0 = time.perf_counter()
     deadline = t0 + float(time_limit)
     if time_limit <= 0:
@@ -196,10 +203,8 @@ def branch_and_bound(
         starts = [[reduction.drop(x)[0] for x in s] for s in starts]
         if tree is not None:
             tree.inputs = [int(i) for i in reduction.keep]
-    old_threads = torch.get_num_threads()
-    torch.set_num_threads(max(int(threads or 1), 1))
-    try:
-        net = TorchNet(inner_net)
+    with blas_threads(threads):
+        net = ArrayNet(inner_net)
         searches = [
             Search(
                 net,
@@ -215,6 +220,7 @@ def branch_and_bound(
                 tree=tree,
                 target_index=j,
                 rows=rows,
+                split=split,
             )
             for j in range(k)
         ]
@@ -280,8 +286,6 @@ def branch_and_bound(
             if reason:
                 break
         report()
-    finally:
-        torch.set_num_threads(old_threads)
     return _result(network, T, searches, tree, trace, reason, abs_gap, t0, net, reduction)
 
 
@@ -295,8 +299,7 @@ def _result(network, T, searches, tree, trace, reason, abs_gap, t0, net, reducti
             "no design was found",
         )  # fmt: skip
     X = np.stack([s.x for s in searches])
-    with torch.no_grad():  # the search's own outputs (over the reduced inputs, if any)
-        outputs = net.forward(torch.as_tensor(X, dtype=torch.float64)).numpy().copy()
+    outputs = net.forward(X)  # the search's own outputs (over the reduced inputs, if any)
     if reduction is not None:
         X = reduction.lift(X)
     objective = float(np.abs(network.forward(X) - T).sum())

@@ -42,7 +42,7 @@ def stop_status(certified: bool, reason: str) -> tuple[str, str]:
 
 @dataclass
 class Node:
-    """One box of the search.
+    r"""One box of the search.
 
     Attributes
     ----------
@@ -61,6 +61,10 @@ class Node:
     split_dim, split_value
         The branching choice (``-1`` / ``nan`` unless branched); the children are the boxes with
         ``x[split_dim] <= split_value`` and ``>=`` it (on grids: the next grid point).
+    split_relu
+        ``(layer, neuron)`` when the node was branched on a ReLU instead (``split_dim`` stays
+        ``-1``): the children share its box, the first with that pre-activation
+        :math:`z \le 0`, the second with :math:`z \ge 0`.
     unstable
         Unstable ReLUs under the node's pre-activation bounds.
     target
@@ -79,6 +83,7 @@ class Node:
     seconds: float = 0.0
     split_dim: int = -1
     split_value: float = float("nan")
+    split_relu: tuple[int, int] | None = None
     unstable: int = 0
     target: int = 0
 
@@ -97,6 +102,7 @@ class Node:
             "seconds": float(self.seconds),
             "split_dim": int(self.split_dim),
             "split_value": float(self.split_value),
+            "split_relu": None if self.split_relu is None else list(self.split_relu),
             "unstable": int(self.unstable),
             "target": int(self.target),
         }
@@ -140,6 +146,18 @@ class Tree:
             out.append(self.nodes[i])
             i = self.nodes[i].parent
         return out[::-1]
+
+    def phases(self, i: int) -> list[tuple[int, int, int]]:
+        """The ReLU phases fixed on node ``i``: ``(layer, neuron, sign)`` for every ReLU split
+        on its path (sign ``-1``: :math:`z \\le 0`, ``+1``: :math:`z \\ge 0`).  The node's bound
+        holds on the points of its box where they all hold."""
+        out = []
+        path = self.path(i)
+        for parent, child in zip(path[:-1], path[1:], strict=True):
+            if parent.split_relu is not None:
+                first = self.children(parent.id)[0].id == child.id
+                out.append((*parent.split_relu, -1 if first else 1))
+        return out
 
     def leaves(self) -> list[Node]:
         return [n for n in self.nodes if n.status != "branched"]

@@ -3,7 +3,7 @@ branch-and-bound (the paper's eq. 9 without a MILP).
 
 A *node* is a sub-box :math:`[l, u] \subseteq B`; the search keeps the open nodes in a heap of
 their upper bounds, splits the ``batch`` highest in two along one input and bounds all children
-in one batched pass of :mod:`nsmlib.bounds.crown`, in torch float64.
+in one batched pass of :mod:`nsmlib.bounds.crown`, in numpy float64.
 
 **Upper bound of a node.** One backward pass with the identity as the output specification
 (the rows :math:`\pm W^L`, after CROWN bounds of the hidden layers,
@@ -70,14 +70,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import torch
 
+from nsmlib.bab.threads import blas_threads
 from nsmlib.bab.tree import stop_status
 from nsmlib.bab.worst_bounds import node_bounds
-from nsmlib.bounds.crown import DTYPE, TorchNet
+from nsmlib.bounds.crown import ArrayNet
 from nsmlib.design import check_targets
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.heuristics.adam import Adam
+from nsmlib.heuristics.gradient import loss_and_grad
 from nsmlib.result import ABS_GAP, TracePoint, relative_gap
 
 ENUMERATE_POINTS = 64
@@ -142,23 +143,19 @@ def ascent(
     r"""Designs ``(starts + 2, n)`` from a batched projected Adam ascent of
     :math:`\|F(x) - t\|_1` on the box (the first start at the centre), with both corners
     :math:`\underline x, \overline x`; it stops early at ``deadline`` (``time.perf_counter``)."""
-    gen = torch.Generator().manual_seed(int(seed))
-    net = TorchNet(network)
-    lo = torch.as_tensor(lower, dtype=DTYPE)
-    span = torch.as_tensor(upper - lower, dtype=DTYPE)
-    tt = torch.as_tensor(target, dtype=DTYPE)
-    u = torch.rand(starts, lo.numel(), generator=gen, dtype=DTYPE)
+    rng = np.random.default_rng(int(seed))
+    span = upper - lower
+    t = np.asarray(target, dtype=np.float64)
+    u = rng.random((starts, lower.size))
     u[0] = 0.5
-    u.requires_grad_(True)
     adam = Adam([u], lr=0.1)
     for it in range(iters):
         if it % 10 == 0 and time.perf_counter() >= deadline:
             break
-        (grad,) = torch.autograd.grad((net.forward(lo + u * span) - tt).abs().sum(), [u])
-        with torch.no_grad():
-            adam.ascend([grad])
-            u.clamp_(0.0, 1.0)
-    return np.vstack([lower + u.detach().numpy() * (upper - lower), lower, upper])
+        _, grad = loss_and_grad(network.layers, lower + u * span, t)
+        adam.ascend([grad * span])
+        np.clip(u, 0.0, 1.0, out=u)
+    return np.vstack([lower + u * span, lower, upper])
 
 
 def climb(network, x, target, lower, upper, max_pieces: int = 4) -> tuple[np.ndarray, float]:
@@ -263,8 +260,8 @@ class _WorstSearch:
     """Best-first search state: a max-heap of open boxes keyed by their upper bounds."""
 
     def __init__(self, network, t, grid: Grid, *, mip_gap, abs_gap, batch, t0) -> None:
-        self.network, self.net = network, TorchNet(network)
-        self.t, self.tt = t, torch.as_tensor(t, dtype=DTYPE)
+        self.network, self.net = network, ArrayNet(network)
+        self.t = t
         self.grid = grid
         self.mip_gap, self.abs_gap, self.batch, self.t0 = mip_gap, abs_gap, batch, t0
         self.heap: list[tuple[float, int]] = []
@@ -291,9 +288,7 @@ class _WorstSearch:
         return np.isfinite(self.incumbent) and self.bound() - self.incumbent <= self.tol()
 
     def objective(self, X: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            Y = self.net.forward(torch.as_tensor(X, dtype=DTYPE))
-            return (Y - self.tt).abs().sum(-1).numpy()
+        return np.abs(self.net.forward(X) - self.t).sum(-1)
 
     def offer(self, X: np.ndarray) -> None:
         """Take the worst row of ``X`` as incumbent if it beats the current one."""
@@ -378,15 +373,14 @@ class _WorstSearch:
         rest = np.flatnonzero(~exact)
         if not rest.size:
             return
-        xl, xu = torch.as_tensor(lo[rest], dtype=DTYPE), torch.as_tensor(up[rest], dtype=DTYPE)
+        xl, xu = lo[rest], up[rest]
         prior = None
         if all(boxes[i][3] is not None for i in rest):
             prior = tuple(
-                [torch.stack([boxes[i][3]["prior"][side][k] for i in rest]) for k in layers]
+                [np.stack([boxes[i][3]["prior"][side][k] for i in rest]) for k in layers]
                 for side, layers in ((0, range(self.n_relu)), (1, range(self.n_relu)))
             )
-        with torch.no_grad():
-            nb = node_bounds(self.net, xl, xu, self.tt, prior=prior)
+        nb = node_bounds(self.net, xl, xu, self.t, prior=prior)
         cands = self.grid.snap(
             np.vstack([nb.vertex, 0.5 * (lo[rest] + up[rest])]),
             np.vstack([lo[rest], lo[rest]]),
@@ -395,10 +389,10 @@ class _WorstSearch:
         self.offer(cands)
         for j, i in enumerate(rest):
             bound = min(float(nb.value[j]), boxes[i][2])
-            # copies, so that a batch's tensors die with its last open box
+            # copies, so that a batch's arrays die with its last open box
             data = {
                 "slope": nb.slope[j],
-                "prior": tuple([p[j].clone() for p in side] for side in nb.prior),
+                "prior": tuple([p[j].copy() for p in side] for side in nb.prior),
             }
             self.push(lo[i], up[i], bound, data)
 
@@ -452,7 +446,7 @@ def worst_bab(
     batch
         Boxes split per step (each gives two children, bounded together).
     threads
-        torch threads during the search (restored afterwards).
+        BLAS threads during the search (:func:`~nsmlib.bab.threads.blas_threads`).
     seed
         Seeds the root's gradient ascent.
     starts
@@ -484,9 +478,7 @@ def worst_bab(
     o = lo.copy() if origin is None else np.asarray(origin, dtype=np.float64).reshape(-1)
     grid = Grid(np.broadcast_to(o, (n,)).copy(), s)
     lo, up = grid.shrink(lo, up)
-    old = torch.get_num_threads()
-    torch.set_num_threads(max(int(threads or 1), 1))
-    try:
+    with blas_threads(threads):
         search = _WorstSearch(
             network, t, grid, mip_gap=mip_gap, abs_gap=abs_gap, batch=batch, t0=t0
         )
@@ -501,8 +493,6 @@ def worst_bab(
         search.start(lo, up, np.vstack(cands))
         report()
         reason = _run(search, deadline, stop, max_nodes, report)
-    finally:
-        torch.set_num_threads(old)
     return _result(network, t, search, trace, reason, abs_gap, t0)
 
 

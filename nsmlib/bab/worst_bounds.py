@@ -14,9 +14,8 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 
-from nsmlib.bounds.crown import DTYPE, TorchNet, backward, concretise, layer_bounds, relaxation
+from nsmlib.bounds.crown import DTYPE, ArrayNet, backward, concretise, layer_bounds, relaxation
 
 VERTEX_DIMS = 6
 """Inputs whose box vertices are enumerated in a node's bound (:math:`2^6` vertices at most)."""
@@ -41,12 +40,13 @@ class NodeBounds:
     value: np.ndarray
     vertex: np.ndarray
     slope: np.ndarray
-    prior: tuple[list[torch.Tensor], list[torch.Tensor]]
+    prior: tuple[list[np.ndarray], list[np.ndarray]]
 
 
-def _output_rows(net: TorchNet, lb, rows_w: torch.Tensor, rows_b: torch.Tensor):
+def _output_rows(net: ArrayNet, lb, rows_w: np.ndarray, rows_b: np.ndarray):
     r"""Linear lower bounds :math:`\lambda x + c` of the rows ``(B, R, K) @ F(x)``."""
-    lam = rows_w @ net.W[-1]
+    B, R, K = rows_w.shape
+    lam = (rows_w.reshape(B * R, K) @ net.W[-1]).reshape(B, R, -1)
     const = rows_w @ net.b[-1]
     if net.num_layers == 1:
         return lam, const + rows_b
@@ -59,21 +59,23 @@ def _vertex_max(lam, const, xl, xu, dims):
     other inputs maximised row by row: ``(B, R, 2^d)``, and the vertices ``(B, 2^d, d)``."""
     B, R, _ = lam.shape
     d = dims.shape[1]
-    bits = torch.as_tensor(list(itertools.product((0.0, 1.0), repeat=d)), dtype=DTYPE)
-    lo_d, w_d = torch.gather(xl, 1, dims), torch.gather(xu - xl, 1, dims)
-    verts = lo_d.unsqueeze(1) + bits.unsqueeze(0) * w_d.unsqueeze(1)  # (B, V, d)
-    index = dims.unsqueeze(1).expand(B, R, d)
-    lam_d = torch.gather(lam, 2, index)
-    rest = lam.scatter(2, index, 0.0)
+    bits = np.array(list(itertools.product((0.0, 1.0), repeat=d)), dtype=DTYPE).reshape(-1, d)
+    lo_d = np.take_along_axis(xl, dims, 1)
+    w_d = np.take_along_axis(xu - xl, dims, 1)
+    verts = lo_d[:, None, :] + bits[None] * w_d[:, None, :]  # (B, V, d)
+    index = np.broadcast_to(dims[:, None, :], (B, R, d))
+    lam_d = np.take_along_axis(lam, index, 2)
+    rest = lam.copy()
+    np.put_along_axis(rest, index, 0.0, 2)
     rest_min = concretise(rest, const, xl, xu)  # (B, R): the inputs not enumerated
-    return -(rest_min.unsqueeze(-1) + lam_d @ verts.transpose(1, 2)), verts
+    return -(rest_min[..., None] + lam_d @ verts.transpose(0, 2, 1)), verts
 
 
 def node_bounds(
-    net: TorchNet,
-    xl: torch.Tensor,
-    xu: torch.Tensor,
-    t: torch.Tensor,
+    net: ArrayNet,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    t: np.ndarray,
     prior=None,
     vertex_dims: int = VERTEX_DIMS,
 ) -> NodeBounds:
@@ -94,41 +96,39 @@ def node_bounds(
     B, n = xl.shape
     K = t.shape[0]
     lb = layer_bounds(net, xl, xu, prior=prior)
-    eye = torch.eye(K, dtype=DTYPE)
-    rows = torch.cat([eye, -eye], 0).expand(B, -1, -1)
-    lam, const = _output_rows(net, lb, rows, torch.zeros(B, 2 * K, dtype=DTYPE))
+    eye = np.eye(K, dtype=DTYPE)
+    rows = np.broadcast_to(np.concatenate([eye, -eye], 0), (B, 2 * K, K))
+    lam, const = _output_rows(net, lb, rows, np.zeros((B, 2 * K), dtype=DTYPE))
     val = concretise(lam, const, xl, xu)
     lo_k, up_k = val[:, :K], -val[:, K:]
     pos, neg = lo_k >= t, up_k <= t  # fixed signs
-    sigma = pos.to(DTYPE) - neg.to(DTYPE)
+    sigma = pos.astype(DTYPE) - neg.astype(DTYPE)
     s_lam, s_const = _output_rows(
-        net, lb, (-sigma).unsqueeze(1), (sigma * t).sum(-1, keepdim=True)
+        net, lb, (-sigma)[:, None, :], (sigma * t).sum(-1, keepdims=True)
     )  # a lower bound of -(sigma^T (F - t))
     open_ = ~(pos | neg)
     # rows: the fixed-sign row, then each open output's upper and lower row
-    all_lam = torch.cat([s_lam, lam], 1)
-    all_const = torch.cat([s_const, const - torch.cat([t, -t]).unsqueeze(0)], 1)
+    all_lam = np.concatenate([s_lam, lam], 1)
+    all_const = np.concatenate([s_const, const - np.concatenate([t, -t])[None]], 1)
     width = xu - xl
     d = min(vertex_dims, n)
     # enumerate the inputs along which the (open and fixed) rows vary most over the box
-    weight = torch.cat([torch.ones(B, 1, dtype=DTYPE), open_.to(DTYPE), open_.to(DTYPE)], 1)
-    score = ((all_lam.abs() * weight.unsqueeze(-1)).sum(1)) * width
-    dims = torch.topk(score, d, dim=1).indices
+    openf = open_.astype(DTYPE)
+    weight = np.concatenate([np.ones((B, 1), dtype=DTYPE), openf, openf], 1)
+    score = (np.abs(all_lam) * weight[..., None]).sum(1) * width
+    dims = np.argsort(-score, axis=1, kind="stable")[:, :d]
     vals, verts = _vertex_max(all_lam, all_const, xl, xu, dims)
     # vals: upper bounds of t_k - F_k (rows 1..K), of F_k - t_k (rows K+1..2K), sigma (row 0)
-    terms = torch.maximum(vals[:, 1 : K + 1], vals[:, K + 1 :])  # (B, K, V)
-    terms = torch.where(open_.unsqueeze(-1), terms, torch.zeros_like(terms))
+    terms = np.maximum(vals[:, 1 : K + 1], vals[:, K + 1 :])  # (B, K, V)
+    terms = np.where(open_[..., None], terms, 0.0)
     g = vals[:, 0] + terms.sum(1)  # (B, V)
-    value, best = g.max(1)
+    best = g.argmax(1)
+    ar = np.arange(B)
+    value = g[ar, best]
     vertex = 0.5 * (xl + xu)
-    vertex.scatter_(1, dims, verts[torch.arange(B), best])
+    np.put_along_axis(vertex, dims, verts[ar, best], 1)
     # the slope of g at that vertex: the fixed row plus each open output's active side
-    pick = vals[torch.arange(B), 1 : K + 1, best] >= vals[torch.arange(B), K + 1 :, best]
-    sgn = torch.cat([torch.ones(B, 1, dtype=DTYPE), open_ & pick, open_ & ~pick], 1).to(DTYPE)
-    slope = -(sgn.unsqueeze(-1) * all_lam).sum(1)
-    return NodeBounds(
-        value.numpy().copy(),
-        vertex.numpy().copy(),
-        slope.numpy().copy(),
-        (lb.lower, lb.upper),
-    )
+    pick = vals[ar, 1 : K + 1, best] >= vals[ar, K + 1 :, best]
+    sgn = np.concatenate([np.ones((B, 1), dtype=bool), open_ & pick, open_ & ~pick], 1)
+    slope = -(sgn.astype(DTYPE)[..., None] * all_lam).sum(1)
+    return NodeBounds(value, vertex, slope, (lb.lower, lb.upper))

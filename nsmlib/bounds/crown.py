@@ -1,4 +1,4 @@
-r"""Batched backward linear bounds (CROWN) of a ReLU network over boxes, in torch float64.
+r"""Batched backward linear bounds (CROWN) of a ReLU network over boxes, in numpy float64.
 
 Every ReLU :math:`h = \max(z, 0)` with pre-activation bounds :math:`l \le z \le u` lies between
 two lines,
@@ -35,41 +35,54 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 
 from nsmlib.bounds.base import NetworkBounds, check_box
 
-DTYPE = torch.float64
+DTYPE = np.float64
 
 
-class TorchNet:
-    """The weights of a :class:`~nsmlib.network.NetworkDefinition` as float64 tensors."""
+class ArrayNet:
+    """The weights of a :class:`~nsmlib.network.NetworkDefinition` as contiguous float64
+    arrays, with the sign splits and stacked rows the bounds use."""
 
     def __init__(self, network) -> None:
         self.network = network
-        self.W = [torch.as_tensor(layer.weight, dtype=DTYPE) for layer in network.layers]
-        self.b = [torch.as_tensor(layer.bias, dtype=DTYPE) for layer in network.layers]
-        self.Wp = [w.clamp(min=0.0) for w in self.W]
-        self.Wn = [w.clamp(max=0.0) for w in self.W]
+        self.W = [np.ascontiguousarray(layer.weight, dtype=DTYPE) for layer in network.layers]
+        self.b = [np.ascontiguousarray(layer.bias, dtype=DTYPE) for layer in network.layers]
+        self.WT = [np.ascontiguousarray(w.T) for w in self.W]
+        self.WpT = [np.ascontiguousarray(np.maximum(w, 0.0).T) for w in self.W]
+        self.WnT = [np.ascontiguousarray(np.minimum(w, 0.0).T) for w in self.W]
         # rows W^k and -W^k stacked: one backward pass gives lower and upper bounds of z^k
-        self.W2 = [torch.cat([w, -w], 0) for w in self.W]
-        self.b2 = [torch.cat([b, -b], 0) for b in self.b]
+        self.W2 = [np.concatenate([w, -w], 0) for w in self.W]
+        self.b2 = [np.concatenate([b, -b], 0) for b in self.b]
 
     @property
     def num_layers(self) -> int:
         return len(self.W)
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: np.ndarray) -> np.ndarray:
         """:math:`F(x)` for a batch ``(m, n)``."""
         v = x
-        for i, (w, b) in enumerate(zip(self.W, self.b, strict=True)):
-            v = v @ w.T + b
-            if i < len(self.W) - 1:
-                v = v.clamp(min=0.0)
+        last = len(self.W) - 1
+        for i, (wt, b) in enumerate(zip(self.WT, self.b, strict=True)):
+            v = v @ wt + b
+            if i < last:
+                np.maximum(v, 0.0, out=v)
         return v
 
 
-def relaxation(lo: torch.Tensor, up: torch.Tensor, alpha: torch.Tensor | None = None):
+def _bmv(lam: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``(B, R, m) x (B, m) -> (B, R)``: each batch's rows times its own vector."""
+    return np.matmul(lam, v[:, :, None])[..., 0]
+
+
+def _rmat(lam: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``(B, R, m) @ (m, n) -> (B, R, n)`` as one matrix product."""
+    B, R, m = lam.shape
+    return (lam.reshape(B * R, m) @ w).reshape(B, R, w.shape[1])
+
+
+def relaxation(lo: np.ndarray, up: np.ndarray, alpha: np.ndarray | None = None):
     r"""Slopes and intercept of the ReLU's linear bounds :math:`a_l z \le h \le a_u z + c_u`.
 
     Parameters
@@ -80,18 +93,18 @@ def relaxation(lo: torch.Tensor, up: torch.Tensor, alpha: torch.Tensor | None = 
         Lower slopes of the unstable neurons ``(B, m)`` in ``[0, 1]``; ``None`` takes
         :math:`[u > -l]`.
     """
-    active = lo >= 0.0
+    active = (lo >= 0.0).astype(DTYPE)
     unstable = (lo < 0.0) & (up > 0.0)
-    denom = torch.where(unstable, up - lo, torch.ones_like(up))
-    slope = torch.where(unstable, up / denom, active.to(DTYPE))
-    c_u = torch.where(unstable, -slope * lo, torch.zeros_like(lo))
+    denom = np.where(unstable, up - lo, 1.0)
+    slope = np.where(unstable, up / denom, active)
+    c_u = np.where(unstable, -slope * lo, 0.0)
     if alpha is None:
-        alpha = (up > -lo).to(DTYPE)
-    a_l = torch.where(unstable, alpha, active.to(DTYPE))
+        alpha = (up > -lo).astype(DTYPE)
+    a_l = np.where(unstable, alpha, active)
     return a_l, slope, c_u
 
 
-def backward(net: TorchNet, lam, const, relax, top: int):
+def backward(net: ArrayNet, lam, const, relax, top: int):
     r"""Lower bound of :math:`\Lambda h^{top} + c` as a linear function of the input.
 
     Parameters
@@ -112,55 +125,54 @@ def backward(net: TorchNet, lam, const, relax, top: int):
     """
     for j in range(top, -1, -1):
         a_l, a_u, c_u = relax[j]
-        neg = lam.clamp(max=0.0)
-        const = const + torch.bmm(neg, c_u.unsqueeze(-1)).squeeze(-1)
+        neg = np.minimum(lam, 0.0)
+        const = const + _bmv(neg, c_u)
         # lam+ a_l + lam- a_u = lam a_l + lam- (a_u - a_l)
-        lam = torch.addcmul(lam * a_l.unsqueeze(1), neg, (a_u - a_l).unsqueeze(1))
+        lam = lam * a_l[:, None, :] + neg * (a_u - a_l)[:, None, :]
         const = const + lam @ net.b[j]
-        lam = lam @ net.W[j]
+        lam = _rmat(lam, net.W[j])
     return lam, const
 
 
 def concretise(lam_x, const, xl, xu):
     r""":math:`\min_{x \in [x_l, x_u]} \lambda^\top x + c` per row: ``(B, R)``."""
-    return (
-        const
-        + (lam_x.clamp(min=0.0) * xl.unsqueeze(1)).sum(-1)
-        + (lam_x.clamp(max=0.0) * xu.unsqueeze(1)).sum(-1)
-    )
+    return const + _bmv(np.maximum(lam_x, 0.0), xl) + _bmv(np.minimum(lam_x, 0.0), xu)
 
 
 @dataclass(frozen=True)
-class TorchRows:
-    """Linear design rows :math:`r^{lo} \\le A x \\le r^{up}` as tensors: ``A`` ``(m, n)``,
+class ArrayRows:
+    """Linear design rows :math:`r^{lo} \\le A x \\le r^{up}` as arrays: ``A`` ``(m, n)``,
     ``lo``/``up`` ``(m,)`` (infinite where a side is open)."""
 
-    A: torch.Tensor
-    lo: torch.Tensor
-    up: torch.Tensor
+    A: np.ndarray
+    lo: np.ndarray
+    up: np.ndarray
 
     @classmethod
-    def of(cls, rows) -> TorchRows | None:
+    def of(cls, rows) -> ArrayRows | None:
         """From a :class:`nsmlib.design.rows.LinearRows` (``None`` when it has no rows)."""
         if rows is None or not rows.m:
             return None
-        return cls(*(torch.as_tensor(v, dtype=DTYPE) for v in (rows.A, rows.lo, rows.up)))
+        return cls(*(np.asarray(v, dtype=DTYPE) for v in (rows.A, rows.lo, rows.up)))
 
 
-def dual_value(lam, const, mu, rows: TorchRows, xl, xu):
+def dual_value(lam, const, mu, rows: ArrayRows, xl, xu):
     r"""The Lagrangian bound :math:`\min_{x \in [l, u]} (\lambda + A^\top \mu)^\top x + c
     - \sum_r (\mu_r^+ r^{up}_r - \mu_r^- r^{lo}_r)`, broadcast over leading axes (``lam``
     ``(..., n)``, ``mu`` ``(..., m)``, ``xl``/``xu`` broadcastable to ``lam``)."""
     lam_mu = lam + mu @ rows.A
-    rup = torch.where(torch.isfinite(rows.up), rows.up, torch.zeros_like(rows.up))
-    rlo = torch.where(torch.isfinite(rows.lo), rows.lo, torch.zeros_like(rows.lo))
-    shift = (mu.clamp(min=0.0) * rup).sum(-1) + (mu.clamp(max=0.0) * rlo).sum(-1)
+    rup = np.where(np.isfinite(rows.up), rows.up, 0.0)
+    rlo = np.where(np.isfinite(rows.lo), rows.lo, 0.0)
+    shift = (np.maximum(mu, 0.0) * rup).sum(-1) + (np.minimum(mu, 0.0) * rlo).sum(-1)
     return (
-        const + (lam_mu.clamp(min=0.0) * xl).sum(-1) + (lam_mu.clamp(max=0.0) * xu).sum(-1) - shift
+        const
+        + (np.maximum(lam_mu, 0.0) * xl).sum(-1)
+        + (np.minimum(lam_mu, 0.0) * xu).sum(-1)
+        - shift
     )
 
 
-def _row_maximiser(base, a, rlo: float, rup: float, xl, xu) -> torch.Tensor:
+def _row_maximiser(base, a, rlo: float, rup: float, xl, xu) -> np.ndarray:
     r"""The exact maximiser over :math:`\mu` of the bound with one row's multiplier ``(N,)``.
 
     With :math:`\lambda' = \text{base} + \mu a`, the bound's slope in :math:`\mu` starts at
@@ -171,33 +183,32 @@ def _row_maximiser(base, a, rlo: float, rup: float, xl, xu) -> torch.Tensor:
     nz = a != 0
     an = a[nz]
     N = base.shape[0]
-    beta = -base[:, nz] / an
-    drop = an.abs() * (xu[:, nz] - xl[:, nz])
-    beta = torch.cat([beta, torch.zeros(N, 1, dtype=DTYPE)], dim=1)
-    drop = torch.cat([drop, torch.zeros(N, 1, dtype=DTYPE)], dim=1)
-    order = torch.argsort(beta, dim=1)
-    beta = beta.gather(1, order)
-    drop = drop.gather(1, order)
-    smax = torch.maximum(an * xl[:, nz], an * xu[:, nz]).sum(-1, keepdim=True)
-    after = smax - drop.cumsum(dim=1)  # slope of the box part just after each breakpoint
-    rhs = torch.where(beta >= 0, torch.full_like(beta, rup), torch.full_like(beta, rlo))
-    slope = after - rhs  # +inf / -inf where a side is open: never nan (after is finite)
+    zero = np.zeros((N, 1))
+    beta = np.concatenate([-base[:, nz] / an, zero], axis=1)
+    drop = np.concatenate([np.abs(an) * (xu[:, nz] - xl[:, nz]), zero], axis=1)
+    order = np.argsort(beta, axis=1)
+    beta = np.take_along_axis(beta, order, 1)
+    drop = np.take_along_axis(drop, order, 1)
+    smax = np.maximum(an * xl[:, nz], an * xu[:, nz]).sum(-1, keepdims=True)
+    after = smax - np.cumsum(drop, axis=1)  # slope of the box part just after each breakpoint
+    slope = after - np.where(beta >= 0, rup, rlo)  # +-inf where a side is open: never nan
     stop = slope <= 0
-    first = torch.where(stop.any(dim=1), stop.to(torch.int8).argmax(dim=1), beta.shape[1] - 1)
-    mu = beta.gather(1, first.unsqueeze(1))[:, 0]
+    rows = np.arange(N)
+    first = np.where(stop.any(axis=1), stop.argmax(axis=1), beta.shape[1] - 1)
+    mu = beta[rows, first]
     # a flat top (slope exactly 0 after the breakpoint): take the middle of the maximisers,
     # whose coefficients rank the inputs best for branching
-    nxt = (first + 1).clamp(max=beta.shape[1] - 1)
-    flat = slope.gather(1, first.unsqueeze(1))[:, 0].abs() <= 1e-12 * (1.0 + smax[:, 0].abs())
-    mu = torch.where(flat, 0.5 * (mu + beta.gather(1, nxt.unsqueeze(1))[:, 0]), mu)
+    nxt = np.minimum(first + 1, beta.shape[1] - 1)
+    flat = np.abs(slope[rows, first]) <= 1e-12 * (1.0 + np.abs(smax[:, 0]))
+    mu = np.where(flat, 0.5 * (mu + beta[rows, nxt]), mu)
     if not np.isfinite(rup):
-        mu = mu.clamp(max=0.0)
+        mu = np.minimum(mu, 0.0)
     if not np.isfinite(rlo):
-        mu = mu.clamp(min=0.0)
+        mu = np.maximum(mu, 0.0)
     return mu
 
 
-def row_multipliers(lam, const, rows: TorchRows, xl, xu, sweeps: int = 3) -> torch.Tensor:
+def row_multipliers(lam, const, rows: ArrayRows, xl, xu, sweeps: int = 3) -> np.ndarray:
     r"""Multipliers :math:`\mu` ``(N, m)`` of the Lagrangian bound of ``N`` linear functions
     (``lam`` ``(N, n)``, ``const`` ``(N,)``, boxes ``xl``/``xu`` ``(N, n)``).
 
@@ -206,31 +217,30 @@ def row_multipliers(lam, const, rows: TorchRows, xl, xu, sweeps: int = 3) -> tor
     pass and gives the exact LP value over the box and the row, several rows ``sweeps``
     passes of coordinate ascent (every iterate a valid bound)."""
     N, m = lam.shape[0], rows.A.shape[0]
-    mu = torch.zeros(N, m, dtype=DTYPE)
-    lam = lam.detach()
+    mu = np.zeros((N, m))
     lo_r, up_r = rows.lo.tolist(), rows.up.tolist()
     for _ in range(sweeps if m > 1 else 1):
         for r in range(m):
             a = rows.A[r]
-            if not bool((a != 0).any()):
+            if not (a != 0).any():
                 continue
             base = lam + mu @ rows.A - mu[:, r : r + 1] * a  # without row r's own term
             mu[:, r] = _row_maximiser(base, a, lo_r[r], up_r[r], xl, xu)
     return mu
 
 
-def concretise_rows(lam_x, const, xl, xu, rows: TorchRows | None):
+def concretise_rows(lam_x, const, xl, xu, rows: ArrayRows | None):
     r""":func:`concretise` over the box and the rows: ``(value (B, R), coefficients (B, R, n))``,
     the coefficients including the multipliers' :math:`A^\top \mu`."""
     if rows is None:
         return concretise(lam_x, const, xl, xu), lam_x
     B, R, n = lam_x.shape
     flat = lam_x.reshape(B * R, n)
-    xl_f = xl.unsqueeze(1).expand(B, R, n).reshape(B * R, n)
-    xu_f = xu.unsqueeze(1).expand(B, R, n).reshape(B * R, n)
-    mu = row_multipliers(flat, const.reshape(B * R), rows, xl_f, xu_f)
-    val = dual_value(lam_x, const, mu.reshape(B, R, -1), rows, xl.unsqueeze(1), xu.unsqueeze(1))
-    return val, lam_x + mu.reshape(B, R, -1) @ rows.A
+    xl_f = np.broadcast_to(xl[:, None, :], (B, R, n)).reshape(B * R, n)
+    xu_f = np.broadcast_to(xu[:, None, :], (B, R, n)).reshape(B * R, n)
+    mu = row_multipliers(flat, const.reshape(B * R), rows, xl_f, xu_f).reshape(B, R, -1)
+    val = dual_value(lam_x, const, mu, rows, xl[:, None, :], xu[:, None, :])
+    return val, lam_x + mu @ rows.A
 
 
 @dataclass
@@ -240,36 +250,42 @@ class LayerBounds:
     Attributes
     ----------
     lower, upper
-        One ``(B, m_k)`` tensor per layer bounded.
+        One ``(B, m_k)`` array per layer bounded.
     n_relu
         How many of them are ReLU layers (the first ``n_relu``).
     batch
         ``B``, the number of boxes (also when no layer was bounded: an affine network).
+    empty
+        ``(B,)``: boxes whose fixed ReLU phases (``phases`` of :func:`layer_bounds`) cannot
+        hold anywhere in them (a neuron fixed active whose upper bound is negative, or fixed
+        inactive with a positive lower bound); ``None`` without phases.
     """
 
-    lower: list[torch.Tensor]
-    upper: list[torch.Tensor]
+    lower: list[np.ndarray]
+    upper: list[np.ndarray]
     n_relu: int
     batch: int
+    empty: np.ndarray | None = None
 
-    def unstable(self) -> torch.Tensor:
+    def unstable(self) -> np.ndarray:
         """Number of unstable ReLUs per box, ``(B,)``."""
-        count = torch.zeros(self.batch, dtype=torch.long)
+        count = np.zeros(self.batch, dtype=np.int64)
         for lo, up in zip(self.lower[: self.n_relu], self.upper[: self.n_relu], strict=True):
             count += ((lo < 0) & (up > 0)).sum(-1)
         return count
 
 
 def layer_bounds(
-    net: TorchNet,
-    xl: torch.Tensor,
-    xu: torch.Tensor,
-    prior: tuple[list[torch.Tensor], list[torch.Tensor]] | None = None,
+    net: ArrayNet,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    prior: tuple[list[np.ndarray], list[np.ndarray]] | None = None,
     output: bool = False,
     crown: bool = True,
-    design_rows: TorchRows | None = None,
+    design_rows: ArrayRows | None = None,
+    phases: list[np.ndarray] | None = None,
 ) -> LayerBounds:
-    """CROWN bounds of every ReLU layer's pre-activation on each box, intersected with interval
+    r"""CROWN bounds of every ReLU layer's pre-activation on each box, intersected with interval
     bounds (and with ``prior`` bounds, valid on enclosing boxes).
 
     Parameters
@@ -285,67 +301,79 @@ def layer_bounds(
     design_rows
         Linear design rows: each linear bound is then minimised over the box and the rows
         (:func:`concretise_rows`), the first layer's too.
+    phases
+        Fixed ReLU phases (the branch-and-bound's ReLU splits), one ``(B, m_k)`` int8 array per
+        ReLU layer: ``+1`` restricts the box to :math:`z_i \ge 0` (the lower bound becomes
+        :math:`\max(l_i, 0)`, the neuron the identity), ``-1`` to :math:`z_i \le 0` (upper
+        bound :math:`\min(u_i, 0)`, the neuron zero), ``0`` leaves it free.  The bounds then
+        hold on the box's points where the phases hold.
     """
+    xl = np.asarray(xl, dtype=DTYPE)
+    xu = np.asarray(xu, dtype=DTYPE)
     n_layers = net.num_layers
     last = n_layers if output else n_layers - 1
-    lows: list[torch.Tensor] = []
-    ups: list[torch.Tensor] = []
+    B = xl.shape[0]
+    lows: list[np.ndarray] = []
+    ups: list[np.ndarray] = []
     relax = []
+    empty = np.zeros(B, dtype=bool)
     for k in range(last):
         if k == 0:
-            lo = xl @ net.Wp[0].T + xu @ net.Wn[0].T + net.b[0]
-            up = xu @ net.Wp[0].T + xl @ net.Wn[0].T + net.b[0]
+            lo = xl @ net.WpT[0] + xu @ net.WnT[0] + net.b[0]
+            up = xu @ net.WpT[0] + xl @ net.WnT[0] + net.b[0]
             if design_rows is not None:
-                B, m = xl.shape[0], net.W[0].shape[0]
+                m = net.W[0].shape[0]
                 val, _ = concretise_rows(
-                    net.W2[0].expand(B, -1, -1), net.b2[0].expand(B, -1), xl, xu, design_rows
+                    np.broadcast_to(net.W2[0], (B, *net.W2[0].shape)),
+                    np.broadcast_to(net.b2[0], (B, 2 * m)),
+                    xl,
+                    xu,
+                    design_rows,
                 )
-                lo, up = torch.maximum(lo, val[:, :m]), torch.minimum(up, -val[:, m:])
+                lo, up = np.maximum(lo, val[:, :m]), np.minimum(up, -val[:, m:])
         else:
-            hl, hu = lows[k - 1].clamp(min=0.0), ups[k - 1].clamp(min=0.0)
-            lo = hl @ net.Wp[k].T + hu @ net.Wn[k].T + net.b[k]
-            up = hu @ net.Wp[k].T + hl @ net.Wn[k].T + net.b[k]
+            hl, hu = np.maximum(lows[k - 1], 0.0), np.maximum(ups[k - 1], 0.0)
+            lo = hl @ net.WpT[k] + hu @ net.WnT[k] + net.b[k]
+            up = hu @ net.WpT[k] + hl @ net.WnT[k] + net.b[k]
             if prior is not None and k < len(prior[0]):
-                lo = torch.maximum(lo, prior[0][k])
-                up = torch.minimum(up, prior[1][k])
+                lo = np.maximum(lo, prior[0][k])
+                up = np.minimum(up, prior[1][k])
             # CROWN only where interval bounds leave the neuron unstable (the output: all rows),
             # so that a box's bounds do not depend on the other boxes of its batch
-            need = (lo < 0) & (up > 0) if k < n_layers - 1 else torch.ones_like(lo, dtype=bool)
-            rows = torch.nonzero(need.any(0)).flatten()
-            if crown and rows.numel():
+            need = (lo < 0) & (up > 0) if k < n_layers - 1 else np.ones(lo.shape, dtype=bool)
+            rows = np.flatnonzero(need.any(0))
+            if crown and rows.size:
                 m = net.W[k].shape[0]
-                B = xl.shape[0]
-                r = rows.numel()
-                both = torch.cat([rows, rows + m])
-                lam = net.W2[k][both].expand(B, -1, -1)
-                const = net.b2[k][both].expand(B, -1)
+                r = rows.size
+                both = np.concatenate([rows, rows + m])
+                lam = np.broadcast_to(net.W2[k][both], (B, 2 * r, net.W[k].shape[1]))
+                const = np.broadcast_to(net.b2[k][both], (B, 2 * r))
                 lam_x, const = backward(net, lam, const, relax, k - 1)
                 val, _ = concretise_rows(lam_x, const, xl, xu, design_rows)
                 sel = need[:, rows]
-                lo[:, rows] = torch.where(sel, torch.maximum(lo[:, rows], val[:, :r]), lo[:, rows])
-                up[:, rows] = torch.where(sel, torch.minimum(up[:, rows], -val[:, r:]), up[:, rows])
+                lo[:, rows] = np.where(sel, np.maximum(lo[:, rows], val[:, :r]), lo[:, rows])
+                up[:, rows] = np.where(sel, np.minimum(up[:, rows], -val[:, r:]), up[:, rows])
         if k == 0 and prior is not None:
-            lo = torch.maximum(lo, prior[0][0])
-            up = torch.minimum(up, prior[1][0])
-        up = torch.maximum(up, lo)  # rounding can cross them on a point box
+            lo = np.maximum(lo, prior[0][0])
+            up = np.minimum(up, prior[1][0])
+        if phases is not None and k < n_layers - 1:
+            ph = phases[k]
+            lo = np.where(ph > 0, np.maximum(lo, 0.0), lo)
+            up = np.where(ph < 0, np.minimum(up, 0.0), up)
+            empty |= (lo > up + 1e-9 * (1.0 + np.abs(lo))).any(-1)
+        up = np.maximum(up, lo)  # rounding can cross them on a point box
         lows.append(lo)
         ups.append(up)
         if k < n_layers - 1:
             relax.append(relaxation(lo, up))
-    return LayerBounds(lows, ups, n_layers - 1, int(xl.shape[0]))
+    return LayerBounds(lows, ups, n_layers - 1, int(B), empty if phases is not None else None)
 
 
 def crown_bounds(network, lower, upper, **_) -> NetworkBounds:
     """Sound pre-activation bounds of every layer (the output included) by CROWN."""
     t0 = time.perf_counter()
     lo, up = check_box(network, lower, upper)
-    with torch.no_grad():
-        b = layer_bounds(
-            TorchNet(network),
-            torch.as_tensor(lo[None], dtype=DTYPE),
-            torch.as_tensor(up[None], dtype=DTYPE),
-            output=True,
-        )
-    lows = [np.asarray(t[0].numpy(), dtype=np.float64).copy() for t in b.lower]
-    ups = [np.asarray(t[0].numpy(), dtype=np.float64).copy() for t in b.upper]
+    b = layer_bounds(ArrayNet(network), lo[None], up[None], output=True)
+    lows = [np.array(t[0], dtype=np.float64) for t in b.lower]
+    ups = [np.array(t[0], dtype=np.float64) for t in b.upper]
     return NetworkBounds(lows, ups, lo, up, method="crown", seconds=time.perf_counter() - t0)

@@ -198,21 +198,28 @@ class LinearRows:
         return X
 
     def project_unit(self, u, lo: np.ndarray, up: np.ndarray):
-        """Unit-cube coordinates ``u`` (a torch tensor ``(..., n)``, :math:`x = l + u (u_b -
-        l)`) projected in place onto the rows (continuous, no grid): the projected gradient
-        step of :mod:`nsmlib.heuristics.gradient` and :mod:`nsmlib.heuristics.adjoint`."""
-        import torch
-
+        """Unit-cube coordinates ``u`` (a numpy array or a torch tensor ``(..., n)``,
+        :math:`x = l + u (u_b - l)`) projected in place onto the rows (continuous, no grid), and
+        returned: the projected gradient step of :mod:`nsmlib.heuristics.gradient` and
+        :mod:`nsmlib.heuristics.adjoint`.  Torch is imported only for a tensor ``u``."""
         if not self.m:
             return u
         shape = u.shape
+        lo, up = np.asarray(lo, dtype=np.float64), np.asarray(up, dtype=np.float64)
         span = up - lo
-        x = lo + u.detach().reshape(-1, shape[-1]).double().cpu().numpy() * span
+        tensor = not isinstance(u, np.ndarray)
+        flat = u.detach().double().cpu().numpy() if tensor else u
+        x = lo + flat.reshape(-1, shape[-1]) * span
         B = x.shape[0]
         box_lo, box_up = np.broadcast_to(lo, (B, lo.size)), np.broadcast_to(up, (B, up.size))
         x = self.project(x, box_lo, box_up, lo, np.zeros_like(lo))
         with np.errstate(divide="ignore", invalid="ignore"):
             new_u = np.where(span > 0, (x - lo) / np.where(span > 0, span, 1.0), 0.5)
+        if not tensor:
+            u[...] = new_u.reshape(shape)
+            return u
+        import torch
+
         u.copy_(torch.as_tensor(new_u.reshape(shape), dtype=u.dtype, device=u.device))
         return u
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 
 @dataclass
@@ -79,7 +78,7 @@ def solve_piece(
         blocks.append(np.hstack([rows.A, np.zeros((rows.m, k))]))
         lo_r.append(rows.lo)
         up_r.append(rows.up)
-    M = sp.csr_matrix(np.vstack(blocks))
+    M = np.vstack(blocks)  # small and dense: solve_highs packs it without scipy
     cost = np.concatenate([np.zeros(n), np.ones(k)])
     out = solve_highs(
         cost,

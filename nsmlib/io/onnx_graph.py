@@ -1,4 +1,10 @@
-"""Read an ONNX file of a feed-forward ReLU network with the ``onnx`` package.
+"""Read an ONNX file of a feed-forward ReLU network.
+
+A binary file is parsed by protobuf with onnx's own messages but without importing the
+``onnx`` package (:mod:`nsmlib.io._onnx_proto`: ``import onnx`` alone takes longer than most
+solves of a small network); the ``onnx`` package is imported only for what that module hands
+on (text formats, external data, subgraphs, exotic tensor types, unreadable files) and by
+callers that pass an ``onnx.ModelProto``.
 
 Supported operators (a registry: :data:`OP_READERS`): ``Gemm`` (any ``alpha``, ``beta``,
 ``transA=0``, ``transB``), ``MatMul`` with a constant right operand, ``Add`` / ``Sub`` of a
@@ -14,16 +20,15 @@ from pathlib import Path
 import numpy as np
 
 from nsmlib.errors import InputError, UnsupportedLayerError
+from nsmlib.io import _onnx_proto
 from nsmlib.io._assemble import RELU, Step, affine, assemble
 from nsmlib.network import NetworkDefinition
 
 
 def _attr(node, name: str, default):
-    from onnx import helper
-
     for a in node.attribute:
         if a.name == name:
-            return helper.get_attribute_value(a)
+            return _onnx_proto.attribute_value(a)
     return default
 
 
@@ -86,15 +91,14 @@ OP_READERS = {
 
 def read_onnx(source, name: str | None = None, readers: dict | None = None) -> NetworkDefinition:
     """Read an ONNX model (a path or an ``onnx.ModelProto``) into a network description."""
-    import onnx
-    from onnx import numpy_helper
-
     if isinstance(source, (str, Path)):
         path = Path(source)
         if not path.is_file():
             raise InputError(f"model file not found: {path}")
         try:
-            model = onnx.load(str(path))
+            # onnx.load reads these suffixes (and unknown ones) as binary protobuf
+            binary = path.suffix.lower() in (".onnx", ".pb")
+            model = _onnx_proto.load(path) if binary else _onnx_proto.onnx_load(path)
         except Exception as exc:
             raise InputError(
                 f"{path.name} is not a readable ONNX file ({exc.__class__.__name__})"
@@ -106,7 +110,7 @@ def read_onnx(source, name: str | None = None, readers: dict | None = None) -> N
     table.update(readers or {})
     graph = model.graph
     consts = {
-        init.name: numpy_helper.to_array(init).astype(np.float64) for init in graph.initializer
+        init.name: _onnx_proto.to_array(init).astype(np.float64) for init in graph.initializer
     }
     inputs = [i for i in graph.input if i.name not in consts]
     if len(inputs) != 1:
@@ -124,7 +128,7 @@ def read_onnx(source, name: str | None = None, readers: dict | None = None) -> N
             value = _attr(node, "value", None)
             if value is None:
                 raise UnsupportedLayerError("Constant", pos, "only tensor constants are read")
-            consts[node.output[0]] = numpy_helper.to_array(value).astype(np.float64)
+            consts[node.output[0]] = _onnx_proto.to_array(value).astype(np.float64)
             continue
         reader = table.get(node.op_type)
         if reader is None:

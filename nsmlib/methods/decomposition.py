@@ -48,7 +48,6 @@ import threading
 import time
 
 import numpy as np
-import torch
 
 from nsmlib.errors import InputError
 from nsmlib.methods.answer import answer
@@ -86,10 +85,10 @@ class _Bounder:
     """Batched root bounds and evaluations of boxes, each against its own target."""
 
     def __init__(self, network, targets: np.ndarray, space) -> None:
-        from nsmlib.bounds.crown import DTYPE, TorchNet
+        from nsmlib.bounds.crown import ArrayNet
 
-        self.dtype, self.net = DTYPE, TorchNet(network)
-        self.T = torch.as_tensor(targets, dtype=DTYPE)
+        self.net = ArrayNet(network)
+        self.T = np.asarray(targets, dtype=np.float64)
         self.origin, self.steps, self.rows = space.lower, space.steps, space.linear_rows()
         self.boxes = 0
 
@@ -107,16 +106,14 @@ class _Bounder:
                 lams.append(np.zeros((rest, lo.shape[1])))
                 corners.append(lo[a:].copy())
                 continue
-            xl = torch.as_tensor(lo[a : a + BATCH], dtype=self.dtype)
-            xu = torch.as_tensor(up[a : a + BATCH], dtype=self.dtype)
-            t = self.T[torch.as_tensor(tj[a : a + BATCH])]
-            with torch.no_grad():
-                lb = layer_bounds(self.net, xl, xu)
-                s0 = torch.sign(self.net.forward(0.5 * (xl + xu)) - t)
+            xl, xu = lo[a : a + BATCH], up[a : a + BATCH]
+            t = self.T[tj[a : a + BATCH]]
+            lb = layer_bounds(self.net, xl, xu)
+            s0 = np.sign(self.net.forward(0.5 * (xl + xu)) - t)
             ob = objective_bound(self.net, lb, xl, xu, t, s0, steps=BOUND_STEPS)
-            vals.append(ob.value.detach().clamp(min=0.0).numpy())
-            lams.append(ob.lam.detach().numpy())
-            corners.append(ob.corner.detach().numpy())
+            vals.append(np.maximum(ob.value, 0.0))
+            lams.append(ob.lam)
+            corners.append(ob.corner)
         self.boxes += len(lo)
         return np.concatenate(vals), np.concatenate(lams), np.concatenate(corners)
 
@@ -141,13 +138,12 @@ class _Bounder:
     def errors(self, X: np.ndarray, j: np.ndarray | None = None) -> np.ndarray:
         """:math:`\\|F(x) - t^j\\|_1` of every point against every target, ``(m, k)``, or
         against its own target ``j[m]``, ``(m,)``; ``inf`` where a linear row is violated."""
-        with torch.no_grad():
-            Y = self.net.forward(torch.as_tensor(X, dtype=self.dtype))
-            if j is None:
-                E = torch.cdist(Y, self.T, p=1.0).numpy()
-                E[~self.feasible(X)] = np.inf
-                return E
-            e = (Y - self.T[torch.as_tensor(j)]).abs().sum(-1).numpy()
+        Y = self.net.forward(X)
+        if j is None:
+            E = np.stack([np.abs(Y - t).sum(-1) for t in self.T], axis=1)
+            E[~self.feasible(X)] = np.inf
+            return E
+        e = np.abs(Y - self.T[j]).sum(-1)
         return np.where(self.feasible(X), e, np.inf)
 
 
@@ -474,6 +470,7 @@ def solve_decomposition(
     ``options.client``) runs the branch-and-bound waves on Dask workers."""
     from nsmlib.bab import UnsupportedByBab
     from nsmlib.bab.solver import check_supported
+    from nsmlib.bab.threads import blas_threads
 
     clock = clock or SolveClock(options)
     client = client if client is not None else getattr(options, "client", None)
@@ -481,15 +478,12 @@ def solve_decomposition(
         raise InputError("the decomposition needs a selection limit (select=D); use method='auto'")
     if problem.has_model:
         return _fallback(problem, options, clock, "the Pyomo model was touched")
-    old = torch.get_num_threads()
-    torch.set_num_threads(max(int(options.threads or 1), 1))
     try:  # the subsets' spaces first: whatever the search refuses goes to the MILP at once
         check_supported(subset_space(problem.space, subset_layout(problem.space)[0]))
-        return _decompose(problem, options, clock, client)
+        with blas_threads(options.threads):
+            return _decompose(problem, options, clock, client)
     except UnsupportedByBab as exc:
         return _fallback(problem, options, clock, str(exc))
-    finally:
-        torch.set_num_threads(old)
 
 
 def _decompose(problem, options, clock, client) -> InversionResult:
@@ -535,9 +529,8 @@ def _answer(dec: _Decomposition, clock, reason: str, rounds: int) -> InversionRe
     if reason:
         message += f"; {reason}"
     own = None
-    if xs is not None:  # the method's own outputs: its float64 torch forward pass
-        with torch.no_grad():
-            own = dec.bounder.net.forward(torch.as_tensor(xs, dtype=torch.float64)).numpy()
+    if xs is not None:  # the method's own outputs: its float64 forward pass
+        own = dec.bounder.net.forward(np.asarray(xs, dtype=np.float64))
     unstable = compute_bounds(problem.network, *problem.space.bound_box(), "crown")
     return answer(
         problem, clock, status, xs, bound, "decomposition", message, own=own,

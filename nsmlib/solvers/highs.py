@@ -78,6 +78,26 @@ def _set_threads(h, threads: int | None) -> None:
         _THREADS.current = int(threads)
 
 
+def csr_arrays(A) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np.ndarray]:
+    """``(shape, indptr, indices, data)`` of ``A`` in compressed rows, as
+    ``scipy.sparse.csr_matrix(A)`` has them: a scipy sparse matrix is converted by scipy, a
+    dense array (the small LPs of polishing) by numpy, without importing scipy."""
+    if hasattr(A, "tocsr"):
+        import scipy.sparse as sp
+
+        A = sp.csr_matrix(A)
+        return A.shape, A.indptr, A.indices, A.data
+    dense = np.asarray(A)
+    if dense.ndim == 1:
+        dense = dense[None, :]
+    if dense.ndim != 2:
+        raise ValueError(f"a constraint matrix must be 2-D, got shape {dense.shape}")
+    rows, cols = np.nonzero(dense)
+    indptr = np.zeros(dense.shape[0] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=dense.shape[0]), out=indptr[1:])
+    return dense.shape, indptr, cols, dense[rows, cols]
+
+
 _STATUS = {
     "kOptimal": "optimal",
     "kTimeLimit": "time_limit",
@@ -118,7 +138,7 @@ def solve_highs(
     Parameters
     ----------
     A
-        Constraint matrix (anything ``scipy.sparse.csr_matrix`` accepts).
+        Constraint matrix: a scipy sparse matrix or a dense array (:func:`csr_arrays`).
     time_limit
         Wall seconds for HiGHS; the solve returns its best point when it runs out.
     threads
@@ -140,10 +160,9 @@ def solve_highs(
         Further HiGHS options by name.
     """
     import highspy
-    import scipy.sparse as sp
 
-    A = sp.csr_matrix(A)
-    ncol, nrow = int(len(c)), int(A.shape[0])
+    shape, indptr, indices, data = csr_arrays(A)
+    ncol, nrow = int(len(c)), int(shape[0])
     h = new_highs()
     h.setOptionValue("output_flag", bool(log))
     h.setOptionValue("time_limit", float(max(time_limit, 0.01)))
@@ -157,7 +176,7 @@ def solve_highs(
     status = h.passModel(
         ncol,
         nrow,
-        int(A.nnz),
+        int(len(data)),
         2,  # rowwise
         1,  # minimise
         float(offset),
@@ -166,9 +185,9 @@ def solve_highs(
         np.asarray(col_upper, dtype=np.float64),
         np.asarray(row_lower, dtype=np.float64),
         np.asarray(row_upper, dtype=np.float64),
-        A.indptr.astype(np.int32),
-        A.indices.astype(np.int32),
-        A.data.astype(np.float64),
+        indptr.astype(np.int32),
+        indices.astype(np.int32),
+        data.astype(np.float64),
         integrality,
     )
     if status == highspy.HighsStatus.kError:

@@ -89,10 +89,16 @@ def load(name: str) -> Surrogate:
     meta_path = DATA / f"{name}.json"
     if not meta_path.is_file():
         raise InputError(f"no shipped surrogate {name!r}; choose one of {names()}")
-    from nsmlib.io.state_dict import read_state_dict
-
     meta = json.loads(meta_path.read_text())
-    net = read_state_dict(DATA / f"{name}.pt", name=name)
+    onnx_path = DATA / f"{name}.onnx"
+    if onnx_path.is_file():  # the same weights as the .pt, read without importing torch
+        from nsmlib.io.onnx_graph import read_onnx
+
+        net = read_onnx(onnx_path, name=name)
+    else:
+        from nsmlib.io.state_dict import read_state_dict
+
+        net = read_state_dict(DATA / f"{name}.pt", name=name)
     return Surrogate(name, net, meta)
 
 

@@ -11,6 +11,7 @@ from nets import small_nets
 
 from nsmlib.bab import BabResult, UnsupportedByBab, branch_and_bound, solve_box
 from nsmlib.design import DesignSpace
+from nsmlib.design.snap import snap_designs
 from nsmlib.errors import InputError
 from nsmlib.methods.enumeration import enumerate_grid
 from nsmlib.network import random_mlp
@@ -25,22 +26,32 @@ def _target(net, seed: int, offset: float = 0.3) -> np.ndarray:
     return net.forward(rng.uniform(0.0, 1.0, net.input_size)) + offset
 
 
-def _sampled_objective_ok(net, target, tree, samples: int = 64) -> None:
+def _sampled_objective_ok(net, target, tree, samples: int = 64, space=None) -> None:
+    """Every node's bound holds on sampled designs of its box (on the space's grid, if any)
+    where its ReLU phases hold."""
     rng = np.random.default_rng(0)
     for node in tree.nodes:
         X = rng.uniform(node.lower, node.upper, (samples, node.lower.size))
-        obj = np.abs(net.forward(X) - target).sum(1)
-        assert obj.min() >= node.bound - 1e-9, node.as_dict()
+        if space is not None and space.grid is not None:
+            X = snap_designs(space, X)
+            X = X[np.all((X >= node.lower - 1e-12) & (X <= node.upper + 1e-12), axis=1)]
+        pre = net.pre_activations(X)
+        keep = np.ones(len(X), dtype=bool)
+        for k, i, sign in tree.phases(node.id):
+            keep &= sign * pre[k][:, i] >= 0
+        obj = np.abs(net.forward(X[keep]) - target).sum(1)
+        assert not obj.size or obj.min() >= node.bound - 1e-9, node.as_dict()
 
 
+@pytest.mark.parametrize("split", ["input", "relu"])
 @pytest.mark.parametrize("i", range(len(small_nets())))
-def test_same_optimum_as_milp_on_small_nets(i, solve_options):
+def test_same_optimum_as_milp_on_small_nets(i, split, solve_options):
     net = small_nets()[i]
     t = _target(net, seed=i)
     milp = InverseProblem(net, t, 0.0, 1.0).solve(method="milp", mip_gap=1e-9, **solve_options)
     assert milp.certified
     space = DesignSpace.create(net.input_size, 0.0, 1.0)
-    res = branch_and_bound(net, t[None], space, time_limit=20.0, **TIGHT)
+    res = branch_and_bound(net, t[None], space, time_limit=20.0, split=split, **TIGHT)
     assert isinstance(res, BabResult) and res.status == "optimal"
     assert res.objective == pytest.approx(milp.objective, abs=1e-6)
     assert res.bound <= res.objective + 1e-12 and res.bound >= milp.objective - 1e-6
@@ -48,12 +59,13 @@ def test_same_optimum_as_milp_on_small_nets(i, solve_options):
     _sampled_objective_ok(net, t, res.tree)
 
 
+@pytest.mark.parametrize("split", ["input", "relu"])
 @pytest.mark.parametrize("grid", [[6, 5, 4], [3, 0, 7]])
-def test_grid_matches_enumeration_or_milp(grid, solve_options):
+def test_grid_matches_enumeration_or_milp(grid, split, solve_options):
     net = random_mlp([3, 8, 8, 2], seed=4)
     t = _target(net, seed=2, offset=0.2)
     space = DesignSpace.create(3, 0.0, 1.0, grid=grid)
-    res = branch_and_bound(net, t[None], space, time_limit=20.0, **TIGHT)
+    res = branch_and_bound(net, t[None], space, time_limit=20.0, split=split, **TIGHT)
     assert res.status == "optimal"
     assert space.contains(res.x[0])
     if all(grid):
@@ -65,7 +77,7 @@ def test_grid_matches_enumeration_or_milp(grid, solve_options):
         assert milp.certified
         best = milp.objective
     assert res.objective == pytest.approx(best, abs=1e-6)
-    _sampled_objective_ok(net, t, res.tree)
+    _sampled_objective_ok(net, t, res.tree, space=space)
 
 
 def test_fixed_inputs_respected(solve_options):
@@ -210,3 +222,27 @@ def test_injected_designs_become_incumbents_and_are_traced():
     assert "adjoint" in sources
     first = next(p for p in res.trace if p.source == "adjoint")
     assert first.incumbent < 1e-9
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_relu_splits_certify_a_wide_input_net_like_the_milp(seed, solve_options):
+    """12 inputs: ``auto`` splits ReLUs (beyond 8 free inputs); the certificate matches the
+    MILP's, and every node's bound holds where its phases hold."""
+    net = random_mlp([12, 12, 12, 3], seed=seed)
+    t = _target(net, seed=seed, offset=0.4)
+    milp = InverseProblem(net, t, 0.0, 1.0).solve(method="milp", mip_gap=1e-9, **solve_options)
+    assert milp.certified
+    space = DesignSpace.create(12, 0.0, 1.0)
+    res = branch_and_bound(net, t[None], space, time_limit=30.0, **TIGHT)
+    assert res.status == "optimal"
+    assert res.objective == pytest.approx(milp.objective, abs=1e-6)
+    relu = [n for n in res.tree.nodes if n.split_relu is not None]
+    assert relu and all(n.split_dim == -1 for n in relu)
+    assert any(res.tree.phases(n.id) for n in res.tree.nodes)
+    _sampled_objective_ok(net, t, res.tree, samples=256)
+
+
+def test_unknown_split_is_named():
+    net = random_mlp([2, 4, 1], seed=0)
+    with pytest.raises(InputError, match="split must be one of"):
+        branch_and_bound(net, [0.0], DesignSpace.create(2, 0.0, 1.0), split="neurons")

@@ -9,11 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from nsmlib.bab.worst import worst_bab
 from nsmlib.bab.worst_bounds import node_bounds
-from nsmlib.bounds.crown import TorchNet, layer_bounds
+from nsmlib.bounds.crown import ArrayNet, layer_bounds
 from nsmlib.network import random_mlp
 from nsmlib.robustness import worst_case
 
@@ -75,13 +74,11 @@ def test_node_bounds_hold_on_10000_sampled_points(sizes, eps, seed):
     lo = rng.uniform(0.0, 0.7, (6, n))
     up = lo + rng.uniform(0.0, 0.3, (6, n))
     up[0] = lo[0]  # a point box
-    tn, tt = TorchNet(net), torch.as_tensor(t)
-    xl, xu = torch.as_tensor(lo), torch.as_tensor(up)
-    with torch.no_grad():
-        nb = node_bounds(tn, xl, xu, tt)
-        # the plain bound: sum_k max(U_k - t_k, t_k - L_k) from CROWN output bounds
-        out = layer_bounds(tn, xl, xu, output=True)
-    plain = torch.maximum(out.upper[-1] - tt, tt - out.lower[-1]).sum(-1).numpy()
+    tn = ArrayNet(net)
+    nb = node_bounds(tn, lo, up, t)
+    # the plain bound: sum_k max(U_k - t_k, t_k - L_k) from CROWN output bounds
+    out = layer_bounds(tn, lo, up, output=True)
+    plain = np.maximum(out.upper[-1] - t, t - out.lower[-1]).sum(-1)
     for i in range(len(lo)):
         X = rng.uniform(lo[i], up[i], (10_000, n))
         corners = np.array(list(itertools.product(*zip(lo[i], up[i], strict=True))))

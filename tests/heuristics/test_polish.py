@@ -35,3 +35,23 @@ def test_gradient_search_is_seeded():
     a = gradient_search(net, t, np.zeros(3), np.ones(3), seed=4, iterations=50, time_budget=30)
     b = gradient_search(net, t, np.zeros(3), np.ones(3), seed=4, iterations=50, time_budget=30)
     np.testing.assert_array_equal(a.x, b.x)
+
+
+def test_dense_rows_pack_as_scipy_does():
+    """solve_highs packs polishing's dense LPs without scipy, entry for entry as csr_matrix."""
+    import scipy.sparse as sp
+
+    from nsmlib.solvers.highs import csr_arrays
+
+    rng = np.random.default_rng(0)
+    for shape in [(7, 5), (1, 4), (3, 0), (0, 3)]:
+        dense = rng.normal(size=shape) * (rng.random(shape) < 0.5)
+        if dense.size:
+            dense[0, 0] = np.nan
+        want = sp.csr_matrix(dense)
+        got_shape, indptr, indices, data = csr_arrays(dense)
+        assert got_shape == want.shape
+        np.testing.assert_array_equal(indptr, want.indptr)
+        np.testing.assert_array_equal(indices, want.indices)
+        np.testing.assert_array_equal(data, want.data)
+        assert csr_arrays(want)[0] == want.shape
