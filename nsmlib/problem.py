@@ -71,7 +71,10 @@ class InverseProblem:
         A bound method name (``"auto"``, ``"ibp"``, ``"lp"``, ``"milp"``) or precomputed
         :class:`~nsmlib.bounds.NetworkBounds` on the design space's bound box.
     bounds_budget
-        Seconds that LP tightening may spend (``auto``); ``None`` takes 5 s.
+        Seconds that LP or MILP tightening may spend (``auto``, ``lp``, ``milp``); ``None``
+        takes a quarter of the solve's time limit, at most 5 s (the MILP's remaining neurons
+        keep their LP bounds: compute longer ones with :func:`~nsmlib.bounds.compute_bounds`
+        and pass them as ``bounds``).
     design
         A :class:`~nsmlib.design.DesignSpace` (instead of the box and the keywords below).
     methods
@@ -118,7 +121,7 @@ class InverseProblem:
         """Pre-activation bounds on the design space's bound box (computed on first use)."""
         if self._bounds is None:
             opts = {}
-            if self._bounds_spec in ("auto", "lp") and self._bounds_budget is not None:
+            if self._bounds_spec in ("auto", "lp", "milp") and self._bounds_budget is not None:
                 opts["time_budget"] = self._bounds_budget
             if self._bounds_spec == "milp":
                 opts["space"] = self.space
@@ -129,7 +132,7 @@ class InverseProblem:
     @property
     def bounds_pending(self) -> bool:
         """Whether the bounds are still to be computed by a time-budgeted method."""
-        return self._bounds is None and self._bounds_spec in ("auto", "lp")
+        return self._bounds is None and self._bounds_spec in ("auto", "lp", "milp")
 
     def bounds_budget_default(self, seconds: float) -> None:
         """Give LP tightening ``seconds`` unless the problem was built with a budget."""

@@ -1,4 +1,5 @@
-r"""Certified inverse design by branch-and-bound over input boxes, with CROWN bounds in numpy.
+r"""Certified inverse design by branch-and-bound over input boxes and ReLU phases, with CROWN
+bounds in numpy.
 
 The problem is :math:`\min_{x \in \mathcal X} \|F(x) - t\|_1` over a box
 :math:`\mathcal X = [\underline x, \overline x]` (inputs may be fixed or on grids).
@@ -39,6 +40,20 @@ at the midpoint; a gridded input is split between neighbouring grid points,
 \max(\epsilon_{abs}, \epsilon_{rel} |f^*|)` are pruned, and the search is certified when every
 open bound is there.  A node without free continuous inputs and with few grid points is
 evaluated at all of them (status ``point``).
+
+**ReLU splitting** (``split="relu"``, and with ``split="auto"`` on boxes of more than
+:data:`~nsmlib.bab.search.RELU_SPLIT_INPUTS` free continuous inputs, where boxes shrink too
+slowly to become linear).  A node may instead split an unstable neuron :math:`z^k_i` into its
+two phases on the same box, :math:`z^k_i \le 0` and :math:`z^k_i \ge 0`, choosing the neuron
+with the largest :math:`|\lambda^k_i| \, (-\underline z \overline z) / (\overline z -
+\underline z)` (its coefficient in the node's bound times its relaxation's gap).  On a node with
+fixed phases the neuron's bounds are clamped at 0 (so it is stable, the identity or zero), a
+phase that cannot hold closes the node ``infeasible``, and each constraint
+:math:`\phi_i z_i \ge 0` enters the bound of step 2 with a multiplier :math:`\beta_i \ge 0`
+(beta-CROWN, Wang et al. 2021): :math:`s^\top (F - t) - \sum_i \beta_i \phi_i z_i` is below
+:math:`s^\top (F - t)` on the node, and :math:`\beta` is ascended with :math:`s` and
+:math:`\alpha`.  A node whose every neuron is stable or fixed is one linear piece, solved
+exactly by its LP.
 
 **Linear rows.** A fixed total, :math:`A_{ub} x \le b_{ub}` and :math:`A_{eq} x = b_{eq}`
 narrow every box by propagation (boxes they cannot meet are closed ``infeasible``), enter each

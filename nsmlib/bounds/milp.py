@@ -31,6 +31,9 @@ from nsmlib.bounds.lp import SAFETY, lp_bounds
 from nsmlib.errors import InputError
 from nsmlib.scaleout.client import run_tasks
 
+MIN_SOLVE = 0.05
+"""Seconds below which a neuron's MILP is not started (its bound stays the LP one)."""
+
 
 def _tighten_layer_milp(network, bounds, space, layer):
     """The MILP of layers ``< layer`` plus the design rows, and the layer's expression."""
@@ -60,19 +63,31 @@ def _tighten_layer_milp(network, bounds, space, layer):
     return (A, rl, ru, col_lo, col_up, integ), M, c
 
 
-def _solve_neuron(task, model, t_max) -> tuple[int, float, float, bool]:
-    """Dual bounds of min and max of one pre-activation: ``(j, lower, upper, both_optimal)``."""
+def _solve_neuron(task, model, t_max, deadline: float = np.inf) -> tuple[int, float, float, bool]:
+    """Dual bounds of min and max of one pre-activation: ``(j, lower, upper, both_optimal)``;
+    each solve gets ``t_max`` seconds at most and none past ``deadline`` (``time.time()``, a
+    clock that Dask workers share), where the side keeps its infinite bound."""
     from nsmlib.solvers.highs import solve_highs
 
     j, row, const = task
     A, rl, ru, cl, cu, integ = model
     cost = np.zeros(len(cl))
     cost[row[0]] = row[1]
-    lo = solve_highs(cost, A, rl, ru, cl, cu, integ, time_limit=t_max, threads=1, mip_gap=1e-6)
-    hi = solve_highs(-cost, A, rl, ru, cl, cu, integ, time_limit=t_max, threads=1, mip_gap=1e-6)
-    low = lo.bound + const if np.isfinite(lo.bound) else -np.inf
-    up = -hi.bound + const if np.isfinite(hi.bound) else np.inf
-    return j, low, up, lo.status == "optimal" and hi.status == "optimal"
+    out = []
+    for sign in (1.0, -1.0):
+        left = min(t_max, deadline - time.time())
+        if left < MIN_SOLVE:
+            out.append(None)
+            continue
+        out.append(
+            solve_highs(sign * cost, A, rl, ru, cl, cu, integ, time_limit=left, threads=1,
+                        mip_gap=1e-6)
+        )  # fmt: skip
+    lo, hi = out
+    low = lo.bound + const if lo is not None and np.isfinite(lo.bound) else -np.inf
+    up = -hi.bound + const if hi is not None and np.isfinite(hi.bound) else np.inf
+    both = lo is not None and hi is not None
+    return j, low, up, both and lo.status == "optimal" and hi.status == "optimal"
 
 
 def milp_bounds(
@@ -99,13 +114,18 @@ def milp_bounds(
         A :class:`distributed.Client`: the neurons of a layer become one task each on its
         workers (``None``: solved here, one after the other).
     time_budget
-        Total seconds for the LP and MILP stages; past it, remaining neurons keep their bounds.
+        Total seconds for the LP and MILP stages, honoured to within one HiGHS call's overrun:
+        no MILP starts past it and none runs beyond it; the neurons left keep their LP bounds.
     """
     t0 = time.perf_counter()
     t_max = validate.positive(t_max, "t_max")
     if "jobs" in unknown:
         raise InputError("milp bounds take client= (a distributed.Client) instead of jobs=")
     base = lp_bounds(network, lower, upper, time_budget=time_budget)
+
+    def budget_left() -> float:
+        return np.inf if time_budget is None else time_budget - (time.perf_counter() - t0)
+
     lows = [x.copy() for x in base.lower]
     ups = [x.copy() for x in base.upper]
     solved = optimal = 0
@@ -117,7 +137,7 @@ def milp_bounds(
             uns = np.flatnonzero((lows[l] < 0) & (ups[l] > 0))
             if uns.size == 0:
                 continue
-            if time_budget is not None and time.perf_counter() - t0 > time_budget:
+            if budget_left() <= MIN_SOLVE:
                 complete = False
                 break
             current = NetworkBounds(lows, ups, base.input_lower, base.input_upper)
@@ -130,7 +150,8 @@ def milp_bounds(
                 from tqdm.auto import tqdm
 
                 bar = tqdm(total=len(tasks), desc=f"MILP bounds, layer {l}", leave=False)
-            shared = {"model": model, "t_max": t_max}
+            deadline = np.inf if time_budget is None else time.time() + budget_left()
+            shared = {"model": model, "t_max": t_max, "deadline": deadline}
             for _, (j, lo_new, up_new, opt) in run_tasks(_solve_neuron, tasks, client, shared):
                 solved += 1
                 optimal += int(opt)
@@ -143,6 +164,8 @@ def milp_bounds(
             if bar is not None:
                 bar.close()
                 bar = None
+            if budget_left() <= MIN_SOLVE:  # later neurons were skipped: the budget is spent
+                complete = False
     finally:
         if bar is not None:
             bar.close()

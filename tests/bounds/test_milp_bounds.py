@@ -72,3 +72,28 @@ def test_jobs_are_gone_in_favour_of_a_client():
     net = random_mlp([3, 10, 10, 2], seed=3)
     with pytest.raises(InputError, match="client="):
         compute_bounds(net, 0, 1, "milp", t_max=5, jobs=2, cache=False)
+
+
+def test_time_budget_is_honoured_inside_a_layer_and_the_bounds_stay_sound():
+    """A wide layer of unstable neurons (each MILP allowed 2 s) under a 1.5 s budget: the
+    tightening stops in time, says it is incomplete, and every bound still holds."""
+    import time
+
+    net = random_mlp([8, 60, 60, 60, 3], seed=3)
+    t0 = time.perf_counter()
+    b = compute_bounds(net, 0, 1, "milp", t_max=2.0, time_budget=1.5, cache=False)
+    assert time.perf_counter() - t0 <= 1.5 + 2.5  # one HiGHS call may overrun its limit a little
+    assert b.info["complete"] is False
+    assert b.contains(net.pre_activations(_samples(8)), tol=1e-9)
+
+
+def test_inverse_problem_gives_milp_bounds_a_share_of_the_time_limit():
+    from nsmlib.problem import InverseProblem
+
+    net = random_mlp([8, 60, 60, 60, 3], seed=3)
+    t = net.forward(np.full(8, 0.5)) + 0.3
+    r = InverseProblem(net, t, 0.0, 1.0, bounds="milp").solve(
+        method="milp", time_limit=4.0, threads=1
+    )
+    assert r.timings["bounds"] <= 0.25 * 4.0 + 2.5
+    assert r.seconds <= 4.0 + 2.5
