@@ -39,6 +39,11 @@ RELU_SPLIT_INPUTS = 8
 instead of an input (boxes in many dimensions shrink too slowly to become linear; gridded inputs
 do not count: their boxes end in a few grid points, which input splits reach much sooner)."""
 
+ROOT_SAMPLES = 1024
+"""Seeded uniform designs of the root box evaluated as first incumbents (one batched forward
+pass): deep nets are constant on whole regions, and a reachable target there is hit exactly by
+a sample long before a gradient step or a box split gets into that region."""
+
 RELU_BOUND_STEPS = 50
 """Ascent steps of the node bound on boxes with fixed ReLU phases (their multipliers
 :math:`\beta` start at 0 and need them: on a 12-input net, 10 steps left the bound at 40 % of
@@ -92,6 +97,8 @@ class Search:
         ratio: float = 4.0,
         rows=None,
         split: str = "auto",
+        seed: int = 0,
+        samples: int = ROOT_SAMPLES,
     ) -> None:
         self.net = net
         self.network = net.network
@@ -109,6 +116,7 @@ class Search:
         self.lr = lr
         self.branching, self.ratio = branching, ratio
         self.split = split
+        self.seed, self.samples = seed, int(samples)
         self.sizes = [w.shape[0] for w in net.W[:-1]]
         self.rows = rows if rows is not None and rows.m else None
         self.trows = ArrayRows.of(self.rows)
@@ -217,9 +225,14 @@ class Search:
 
     # -- the search -------------------------------------------------------------------------
     def start(self, starts: list[np.ndarray]) -> None:
-        """Root node, seeded incumbents (the box centre and any given designs)."""
+        """Root node, seeded incumbents (the box centre, any given designs and ``samples``
+        seeded uniform designs of the box)."""
         lo, up, ok = self.tighten(self.lower[None], self.upper[None])
         cands = [self.snap(((lo + up) / 2), lo, up)]
+        if ok[0] and (up > lo).any() and self.samples > 0:
+            rng = np.random.default_rng([self.seed, self.target_index])
+            U = lo + rng.random((self.samples, lo.shape[1])) * (up - lo)
+            cands.append(self.snap(U, np.broadcast_to(lo, U.shape), np.broadcast_to(up, U.shape)))
         for x in starts:
             cands.append(self.snap(np.asarray(x, dtype=np.float64).reshape(1, -1), lo, up))
         X = np.vstack(cands)

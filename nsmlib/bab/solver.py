@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nsmlib.bab.reduce import eliminate
-from nsmlib.bab.search import SPLITS, Search
+from nsmlib.bab.search import ROOT_SAMPLES, SPLITS, Search
 from nsmlib.bab.threads import blas_threads
 from nsmlib.bab.tree import Tree, stop_status
 from nsmlib.bounds.crown import ArrayNet
@@ -121,6 +121,7 @@ def branch_and_bound(
     threads: int = 1,
     inject: Callable[[], np.ndarray | None] | None = None,
     split: str = "auto",
+    samples: int = ROOT_SAMPLES,
 ) -> BabResult:
     r"""Certified :math:`\min_{x \in \mathcal X} \|F(x) - t\|_1` by branch-and-bound over
     input boxes and ReLU phases with CROWN bounds (see :mod:`nsmlib.bab`).
@@ -147,7 +148,8 @@ def branch_and_bound(
     stop
         A ``threading.Event``; once set the search returns its best design and bound.
     seed
-        Unused by the deterministic search; kept for the common solver signature.
+        Seeds the root's uniform sample of designs (:data:`nsmlib.bab.search.ROOT_SAMPLES`);
+        the search is otherwise deterministic.
     batch
         Boxes split per batch (each gives two children, bounded together).
     max_nodes
@@ -167,6 +169,8 @@ def branch_and_bound(
         What nodes split (:data:`nsmlib.bab.search.SPLITS`): ``auto`` splits inputs on boxes of
         at most :data:`~nsmlib.bab.search.RELU_SPLIT_INPUTS` free continuous inputs and
         unstable ReLUs beyond, ``input`` and ``relu`` only those.
+    samples
+        Seeded uniform designs of the box evaluated at the root (``0``: none).
     """
     if split not in SPLITS:
         raise InputError(f"split must be one of {SPLITS}, got {split!r}")
@@ -221,6 +225,8 @@ def branch_and_bound(
                 target_index=j,
                 rows=rows,
                 split=split,
+                seed=seed,
+                samples=samples,
             )
             for j in range(k)
         ]

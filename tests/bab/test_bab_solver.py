@@ -215,7 +215,8 @@ def test_injected_designs_become_incumbents_and_are_traced():
         calls.append(1)
         return x_star[None] if len(calls) == 1 else None
 
-    res = branch_and_bound(net, t, space, time_limit=20, inject=inject, batch=2)
+    # no root samples: they would find x_star's piece before the first batch
+    res = branch_and_bound(net, t, space, time_limit=20, inject=inject, batch=2, samples=0)
     assert calls, "the search never asked for designs"
     assert res.certified and res.objective < 1e-9
     sources = [p.source for p in res.trace]
@@ -246,3 +247,18 @@ def test_unknown_split_is_named():
     net = random_mlp([2, 4, 1], seed=0)
     with pytest.raises(InputError, match="split must be one of"):
         branch_and_bound(net, [0.0], DesignSpace.create(2, 0.0, 1.0), split="neurons")
+
+
+def test_root_samples_hit_a_reachable_target_on_a_flat_region():
+    """A deep net constant on whole regions (the scaling family): the seeded root sample lands
+    in the target's region and certifies at the root."""
+    from nsmlib.surrogates import load
+
+    s = load("scaling-depth-6")
+    rng = np.random.default_rng(0)
+    x = rng.uniform(s.lower, s.upper)
+    t = s.network.forward(x)
+    space = DesignSpace.create(8, s.lower, s.upper)
+    res = branch_and_bound(s.network, t, space, time_limit=20)
+    assert res.certified and res.objective <= 1e-9 and res.nodes <= 3
+    assert float(np.abs(s.network.forward(res.x[0]) - t).sum()) <= 1e-9
