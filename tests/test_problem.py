@@ -189,3 +189,28 @@ def test_auto_hands_over_from_the_branch_and_bound_to_the_milp():
     assert all(a <= b + 1e-12 for a, b in zip(bounds, bounds[1:], strict=False))
     pred = s.network.forward(res.x[None])[0]
     assert abs(res.objective - np.abs(pred - t).sum()) < 1e-9
+
+
+def test_auto_hands_over_at_once_when_the_search_bound_stays_at_zero():
+    """A target just off the range of the one-hidden-layer net (the benchmark's unreachable
+    kind): the search's bound is still 0 after the stall time, so ``auto`` hands over then,
+    well before half the limit, and HiGHS certifies."""
+    from nsmlib.methods.auto import STALL_SECONDS
+    from nsmlib.surrogates import load
+
+    s = load("scaling-width-100")
+    rng = np.random.default_rng(0)
+    x = s.lower + rng.random(8) * (s.upper - s.lower)
+    y = s.network.forward(x[None])[0]
+    prng = np.random.default_rng(1)
+    u = np.linspace(0.0, 1.0, 31)
+    wave = sum(
+        prng.normal() / f * np.sin(2 * np.pi * f * u + prng.uniform(0, 2 * np.pi))
+        for f in (1, 2, 3)
+    )
+    t = y + 0.05 * np.ptp(y) * wave / np.abs(wave).max()
+    res = InverseProblem(s.network, t, s.lower, s.upper).solve(time_limit=20, threads=1)
+    assert res.method == "bab+milp" and "gap 100 %" in res.message, res.message
+    assert res.timings["bab"] <= STALL_SECONDS + 1.5 < 0.5 * 20
+    assert res.status == "optimal"
+    assert abs(res.objective - np.abs(s.network.forward(res.x[None])[0] - t).sum()) < 1e-9

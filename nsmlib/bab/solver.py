@@ -122,6 +122,7 @@ def branch_and_bound(
     inject: Callable[[], np.ndarray | None] | None = None,
     split: str = "auto",
     samples: int = ROOT_SAMPLES,
+    stall_after: float | None = None,
 ) -> BabResult:
     r"""Certified :math:`\min_{x \in \mathcal X} \|F(x) - t\|_1` by branch-and-bound over
     input boxes and ReLU phases with CROWN bounds (see :mod:`nsmlib.bab`).
@@ -171,6 +172,10 @@ def branch_and_bound(
         unstable ReLUs beyond, ``input`` and ``relu`` only those.
     samples
         Seeded uniform designs of the box evaluated at the root (``0``: none).
+    stall_after
+        Stop (status ``time_limit``, reason ``stalled``) when the summed bound is still 0 after
+        this many seconds: the portfolio of :mod:`nsmlib.methods.auto` then hands over to the
+        MILP early.
     """
     if split not in SPLITS:
         raise InputError(f"split must be one of {SPLITS}, got {split!r}")
@@ -284,6 +289,9 @@ def branch_and_bound(
                     break
                 if max_nodes is not None and totals()[2] >= max_nodes:
                     reason = "node limit"
+                    break
+                if stall_after is not None and now - t0 >= stall_after and totals()[1] <= 0.0:
+                    reason = "stalled"
                     break
                 if inject is not None:
                     take_injected()

@@ -32,11 +32,13 @@ STATUSES = ("branched", "pruned", "piece", "point", "infeasible", "open")
 
 def stop_status(certified: bool, reason: str) -> tuple[str, str]:
     """A search's ``(status, message)`` from whether it certified and what stopped it
-    (``"stopped"``, ``"node limit"`` or the time limit)."""
+    (``"stopped"``, ``"node limit"``, ``"stalled"`` or the time limit)."""
     if certified:
         return "optimal", "certified: gap within tolerance"
     if reason == "stopped":
         return "interrupted", "stopped from outside"
+    if reason == "stalled":
+        return "time_limit", "stalled: the bound was still 0"
     return "time_limit", "node limit reached" if reason == "node limit" else "time limit reached"
 
 

@@ -28,7 +28,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from nsmlib.methods.auto import BAB_MAX_INPUTS, BAB_SHARE, choose, solve_auto
+from nsmlib.methods.auto import (
+    BAB_MAX_INPUTS,
+    BAB_SHARE,
+    STALL_SECONDS,
+    STALL_SHARE,
+    choose,
+    solve_auto,
+)
 from nsmlib.methods.bab import solve_bab
 from nsmlib.methods.decomposition import DECOMPOSITION_MAX_SUBSETS, solve_decomposition
 from nsmlib.methods.enumeration import solve_enumeration
@@ -48,6 +55,8 @@ METHODS: dict[str, Method] = {
 __all__ = [
     "BAB_MAX_INPUTS",
     "BAB_SHARE",
+    "STALL_SECONDS",
+    "STALL_SHARE",
     "DECOMPOSITION_MAX_SUBSETS",
     "METHODS",
     "Method",

@@ -15,9 +15,11 @@ r"""The method ``auto``: which exact method answers, stated once.
    (:func:`free_inputs`: neither fixed nor eliminated by an equality row), or at most
    :data:`BAB_MAX_GRID_INPUTS` when every free input is on a grid, the design space holds no
    selection, no Pyomo model was touched and no hybrid was asked for: nsmlib's branch-and-bound
-   (:mod:`nsmlib.methods.bab`) for :data:`BAB_SHARE` of the time limit; if it has not certified
-   by then, HiGHS on the MILP goes on from its design for the time left, and the better of the
-   two dual bounds (each holds for every design) certifies (``method="bab+milp"``).  On the
+   (:mod:`nsmlib.methods.bab`) for :data:`BAB_SHARE` of the time limit, or less when its bound
+   is still 0 after :data:`STALL_SECONDS` (or :data:`STALL_SHARE` of the limit); if it has not
+   certified by then, HiGHS on the MILP goes on from its design for the time left, and the
+   better of the two dual bounds (each holds for every design) certifies
+   (``method="bab+milp"``).  On the
    benchmarks the search certifies the 4- and 8-input problems in seconds where HiGHS's bound
    stays at 0, and loses beyond 8 inputs; on integer stacks with a fixed total (contoning, 10
    free inputs after the total) its designs are several times better than HiGHS's at the same
@@ -44,6 +46,12 @@ are on grids (the lattice descent and exact leaves make the search strong there)
 BAB_SHARE = 0.5
 """Under ``auto``, the branch-and-bound gets this share of the time limit; if it has not
 certified by then, the MILP continues from its design and the better bound certifies."""
+STALL_SECONDS, STALL_SHARE = 3.0, 0.1
+"""Under ``auto``, a branch-and-bound whose bound is still 0 after ``max(STALL_SECONDS,
+STALL_SHARE * time_limit)`` hands over to the MILP at once, before :data:`BAB_SHARE`.  On the
+benchmark suite every search that went on to certify had a positive bound within 1.9 s, while on
+``scaling-width-100`` (one hidden layer) an unreachable target kept the search at 0 for 14 s
+where HiGHS certifies it in 0.5 s."""
 
 
 def free_inputs(space) -> tuple[int, bool]:
@@ -102,7 +110,8 @@ def solve_auto(problem, options: SolveOptions, clock: SolveClock | None = None) 
         return solve_decomposition(problem, options, clock)
     lattice = free_inputs(problem.space)[0] > BAB_MAX_INPUTS  # taken by the grid limit
     share = 1.0 if lattice else BAB_SHARE
-    first = bab_for(problem, options, clock, share * options.time_limit)
+    stall = None if lattice else max(STALL_SECONDS, STALL_SHARE * options.time_limit)
+    first = bab_for(problem, options, clock, share * options.time_limit, stall)
     if first.certified or first.x is None or options.stopped or lattice:
         return first
     return _milp_after_bab(problem, options, clock, first)

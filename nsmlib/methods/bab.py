@@ -57,13 +57,17 @@ def _root_unstable(problem) -> list[int]:
         return []
 
 
-def bab_for(problem, options: SolveOptions, clock: SolveClock, seconds: float) -> InversionResult:
-    """The branch-and-bound for ``seconds`` of the clock (fed by the adjoint with ``hybrid``)."""
+def bab_for(
+    problem, options: SolveOptions, clock: SolveClock, seconds: float, stall_after=None
+) -> InversionResult:
+    """The branch-and-bound for ``seconds`` of the clock (fed by the adjoint with ``hybrid``);
+    with ``stall_after``, it stops early when its bound is still 0 by then (seconds of the
+    clock)."""
     with adjoint_stream(problem, options) as stream:
-        return _run(problem, options, clock, seconds, stream)
+        return _run(problem, options, clock, seconds, stream, stall_after)
 
 
-def _run(problem, options, clock, seconds, stream) -> InversionResult:
+def _run(problem, options, clock, seconds, stream, stall_after=None) -> InversionResult:
     from nsmlib.bab import Tree, branch_and_bound
 
     xs0, start = None, options.start
@@ -86,6 +90,7 @@ def _run(problem, options, clock, seconds, stream) -> InversionResult:
         problem.targets,
         problem.space,
         time_limit=max(0.05, float(seconds) - offset),
+        stall_after=None if stall_after is None else max(0.0, stall_after - offset),
         mip_gap=options.mip_gap,
         abs_gap=options.abs_gap,
         start=xs0,
