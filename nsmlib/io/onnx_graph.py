@@ -20,15 +20,16 @@ from pathlib import Path
 import numpy as np
 
 from nsmlib.errors import InputError, UnsupportedLayerError
-from nsmlib.io import _onnx_proto
 from nsmlib.io._assemble import RELU, Step, affine, assemble
+from nsmlib.io._onnx_proto import attribute_value, onnx_load, to_array
+from nsmlib.io._onnx_proto import load as proto_load
 from nsmlib.network import NetworkDefinition
 
 
 def _attr(node, name: str, default):
     for a in node.attribute:
         if a.name == name:
-            return _onnx_proto.attribute_value(a)
+            return attribute_value(a)
     return default
 
 
@@ -98,7 +99,7 @@ def read_onnx(source, name: str | None = None, readers: dict | None = None) -> N
         try:
             # onnx.load reads these suffixes (and unknown ones) as binary protobuf
             binary = path.suffix.lower() in (".onnx", ".pb")
-            model = _onnx_proto.load(path) if binary else _onnx_proto.onnx_load(path)
+            model = proto_load(path) if binary else onnx_load(path)
         except Exception as exc:
             raise InputError(
                 f"{path.name} is not a readable ONNX file ({exc.__class__.__name__})"
@@ -109,9 +110,7 @@ def read_onnx(source, name: str | None = None, readers: dict | None = None) -> N
     table = dict(OP_READERS)
     table.update(readers or {})
     graph = model.graph
-    consts = {
-        init.name: _onnx_proto.to_array(init).astype(np.float64) for init in graph.initializer
-    }
+    consts = {init.name: to_array(init).astype(np.float64) for init in graph.initializer}
     inputs = [i for i in graph.input if i.name not in consts]
     if len(inputs) != 1:
         raise InputError(
@@ -128,7 +127,7 @@ def read_onnx(source, name: str | None = None, readers: dict | None = None) -> N
             value = _attr(node, "value", None)
             if value is None:
                 raise UnsupportedLayerError("Constant", pos, "only tensor constants are read")
-            consts[node.output[0]] = _onnx_proto.to_array(value).astype(np.float64)
+            consts[node.output[0]] = to_array(value).astype(np.float64)
             continue
         reader = table.get(node.op_type)
         if reader is None:
