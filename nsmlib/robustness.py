@@ -346,7 +346,7 @@ def worst_case(
     time_limit
         Wall seconds for everything (bounds, starting designs and the solve).
     threads
-        Solver threads (HiGHS; torch threads for the branch-and-bound), capped at the cores.
+        Solver threads (HiGHS; BLAS threads for the branch-and-bound), capped at the cores.
     mip_gap
         Relative gap at which the worst case counts as certified.
     bounds

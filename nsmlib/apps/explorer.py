@@ -97,7 +97,7 @@ class BranchingExplorerApp(traitlets.HasTraits):
     seed
         Seed of the random presets.
     threads
-        torch threads of the search.
+        BLAS threads of the search (one by default).
     mip_gap
         Relative gap at which the search stops.
 
