@@ -15,8 +15,9 @@ r"""The method ``auto``: which exact method answers, stated once.
    (:func:`free_inputs`: neither fixed nor eliminated by an equality row), or at most
    :data:`BAB_MAX_GRID_INPUTS` when every free input is on a grid, the design space holds no
    selection, no Pyomo model was touched and no hybrid was asked for: nsmlib's branch-and-bound
-   (:mod:`nsmlib.methods.bab`) for :data:`BAB_SHARE` of the time limit, or less when its bound
-   is still 0 after :data:`STALL_SECONDS` (or :data:`STALL_SHARE` of the limit); if it has not
+   (:mod:`nsmlib.methods.bab`) for :data:`BAB_SHARE` of the time limit (all of it on nets of
+   :data:`DEEP_LAYERS` hidden layers or more), or less when its bound is still 0 after
+   :data:`STALL_SECONDS` (or :data:`STALL_SHARE` of the limit); if it has not
    certified by then, HiGHS on the MILP goes on from its design for the time left, and the
    better of the two dual bounds (each holds for every design) certifies
    (``method="bab+milp"``).  On the
@@ -46,6 +47,13 @@ are on grids (the lattice descent and exact leaves make the search strong there)
 BAB_SHARE = 0.5
 """Under ``auto``, the branch-and-bound gets this share of the time limit; if it has not
 certified by then, the MILP continues from its design and the better bound certifies."""
+DEEP_LAYERS = 3
+"""Under ``auto``, a net with at least this many hidden layers keeps the branch-and-bound for
+the whole time limit unless it stalls (its bound still 0 at the stall time): the big-M
+relaxation weakens with depth, so HiGHS rarely finishes what the search has started there.
+Measured (15 s limits): ``scaling-depth-6``'s gray target, certified by the search alone in
+11 s, stayed at 15 % gap under the half-and-half portfolio; a one-layer net
+(``scaling-width-100``) where the search's bound crawls is certified by HiGHS in seconds."""
 STALL_SECONDS, STALL_SHARE = 3.0, 0.1
 """Under ``auto``, a branch-and-bound whose bound is still 0 after ``max(STALL_SECONDS,
 STALL_SHARE * time_limit)`` hands over to the MILP at once, before :data:`BAB_SHARE`.  On the
@@ -109,7 +117,8 @@ def solve_auto(problem, options: SolveOptions, clock: SolveClock | None = None) 
     if name == "decomposition":
         return solve_decomposition(problem, options, clock)
     lattice = free_inputs(problem.space)[0] > BAB_MAX_INPUTS  # taken by the grid limit
-    share = 1.0 if lattice else BAB_SHARE
+    deep = len(problem.network.hidden_sizes) >= DEEP_LAYERS
+    share = 1.0 if lattice or deep else BAB_SHARE
     stall = None if lattice else max(STALL_SECONDS, STALL_SHARE * options.time_limit)
     first = bab_for(problem, options, clock, share * options.time_limit, stall)
     if first.certified or first.x is None or options.stopped or lattice:
