@@ -44,9 +44,12 @@ QUICK_PROBLEMS = (
 LONG_PROBLEM = "spectral-8ink"
 LONG_LIMIT = 600.0
 AGREE = 1e-5
+SGM_SHIFT = 1.0  # seconds, as Mittelmann's
 
 
 def machine() -> dict:
+    """Cores, CPU, the versions of the solvers and libraries, and ``git describe`` of this
+    checkout as ``nsmlib``."""
     cpu = platform.processor() or "?"
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -63,13 +66,17 @@ def machine() -> dict:
             return "absent"
 
     try:
-        commit = subprocess.run(
-            ["git", "describe", "--always", "--dirty"],
-            cwd=HERE.parent,
-            capture_output=True,
-            text=True,
-            timeout=10,
-        ).stdout.strip()
+        commit = (
+            subprocess.run(
+                ["git", "describe", "--always", "--dirty"],
+                cwd=HERE.parent,
+                capture_output=True,
+                text=True,
+                timeout=10,
+                env={**os.environ, "GIT_OPTIONAL_LOCKS": "0"},  # never write the index
+            ).stdout.strip()
+            or "?"
+        )
     except (OSError, subprocess.SubprocessError):
         commit = "?"
     return {
@@ -114,6 +121,12 @@ def parse_args(argv=None):
     ap.add_argument("--peers", default="omlt,milp,bab,adjoint,gurobi")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None, help="report path (default benchmarks/results/...)")
+    ap.add_argument(
+        "--summarise",
+        default=None,
+        metavar="PATH.json",
+        help="print the per-peer summary of a saved run's JSON and exit (solves nothing)",
+    )
     args = ap.parse_args(argv)
     args.time_limit = args.time_limit or (10.0 if args.quick else 60.0)
     args.targets = args.targets or (1 if args.quick else 3)
@@ -317,6 +330,78 @@ def bab_vs_milp(rows: list[dict]) -> list[str]:
     return out
 
 
+def shifted_geomean(times, shift: float = SGM_SHIFT) -> float:
+    """The shifted geometric mean ``exp(mean(log(t_i + shift))) - shift`` (``nan`` for none).
+
+    The shift damps the many tiny times that a plain geometric mean would let dominate, as in
+    Mittelmann's MILP benchmarks (shift 1 s, an unsolved case at twice the time limit):
+
+    >>> shifted_geomean([0.0, 0.0])
+    0.0
+    >>> round(shifted_geomean([1.0, 3.0]), 6)  # sqrt(2 * 4) - 1
+    1.828427
+    >>> round(shifted_geomean([0.5, 30.0], shift=0.0), 6)  # the plain geometric mean
+    3.872983
+    """
+    t = np.asarray(list(times), float)
+    if t.size == 0:
+        return float("nan")
+    assert np.all(t >= 0.0), "times must be >= 0"
+    return float(np.exp(np.mean(np.log(t + shift))) - shift)
+
+
+def time_to_certify(r: dict, time_limit: float) -> float:
+    """Seconds to a certified optimum (``certified``: status optimal within the 1e-4 gap), an
+    unsolved target counted at twice its time limit (the row's own, else ``time_limit``)."""
+    if r["certified"] and r["t_cert_s"] is not None:
+        return float(r["t_cert_s"])
+    return 2.0 * float(r.get("time_limit") or time_limit)
+
+
+def sgm_summary(rows: list[dict], time_limit: float, refs=("omlt", "gurobi")) -> list[str]:
+    """Mittelmann's summary per peer: targets run, solved (certified), the shifted geometric
+    mean of the time to certify (shift 1 s, unsolved at twice the limit) and its ratio to each
+    reference peer's on the targets both ran.  Heuristic peers (no certificate) are left out."""
+    times: dict = {}
+    for r in rows:
+        if r["status"] in ("skipped", "heuristic"):
+            continue
+        key = (r["problem"], r["kind"], r["index"])
+        times.setdefault(r["peer"], {})[key] = (time_to_certify(r, time_limit), r["certified"])
+    order = [p for p in peers.PEERS if p in times] + sorted(set(times) - set(peers.PEERS))
+    present = [ref for ref in refs if ref in times]
+    cols = ["peer", "targets", "solved", "sgm s"] + [f"sgm / {ref}" for ref in present]
+    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for peer in order:
+        mine = times[peer]
+        cells = [
+            peer,
+            str(len(mine)),
+            str(sum(ok for _, ok in mine.values())),
+            f"{shifted_geomean(t for t, _ in mine.values()):.3g}",
+        ]
+        for ref in present:
+            both = sorted(set(mine) & set(times[ref]))
+            if not both:
+                cells.append("-")
+                continue
+            a = shifted_geomean(mine[k][0] for k in both)
+            b = shifted_geomean(times[ref][k][0] for k in both)
+            cells.append(f"{a / b:.3g} (n={len(both)})" if b > 0 else "-")
+        out.append("| " + " | ".join(cells) + " |")
+    return out
+
+
+SGM_NOTE = (
+    "Solved: certified (status optimal, gap <= 1e-4 after re-simulation). sgm: the shifted "
+    f"geometric mean exp(mean(log(t + {SGM_SHIFT:g}))) - {SGM_SHIFT:g} of the seconds to a "
+    "certificate over the peer's targets, an unsolved one (time limit, error, size limit) at "
+    "twice its time limit. sgm / omlt, sgm / gurobi: the same ratio on the n targets both "
+    "ran (< 1: faster than the reference). Heuristic peers (adjoint) have no certificate and "
+    "are left out."
+)
+
+
 def cross_check(rows: list[dict]) -> list[str]:
     """Warnings where two certifying peers disagree on the optimum by more than 1e-5."""
     warn = []
@@ -372,6 +457,8 @@ def write_report(args, rows, notes, verdicts, path: Path) -> None:
         lines += ["Skipped:", ""] + [f"- {n}" for n in notes] + [""]
     lines += ["## Targets of issue #6", "", "```", *verdicts, "```", ""]
     lines += ["## Per problem and peer (medians)", "", *summary_table(rows), ""]
+    lines += ["## Summary per peer (shifted geometric mean, shift 1 s)", ""]
+    lines += [*sgm_summary(rows, args.time_limit), "", SGM_NOTE, ""]
     lines += ["## nsmlib / OMLT wall time, targets both certify", ""]
     for ours in NSMLIB_PEERS:
         if ours not in peer_names or "omlt" not in peer_names:
@@ -410,14 +497,30 @@ def write_report(args, rows, notes, verdicts, path: Path) -> None:
     path.with_suffix(".json").write_text(json.dumps(raw, indent=1, default=float) + "\n")
 
 
+def summarise(path: Path) -> int:
+    """Print the per-peer summary of a saved run (``suite-<date>.json``)."""
+    raw = json.loads(path.read_text())
+    limit = float((raw.get("args") or {}).get("time_limit") or 60.0)
+    print(f"{path.name}: {len(raw['rows'])} rows, time limit {limit:g} s")
+    print()
+    print("\n".join(sgm_summary(raw["rows"], limit)))
+    print()
+    print(SGM_NOTE)
+    return 0
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
+    if args.summarise:
+        return summarise(Path(args.summarise))
     rows, notes = run(args)
     verdicts = check_targets(rows, {p: ratios(rows, p) for p in NSMLIB_PEERS}, long=args.long)
     for w in cross_check(rows):
         print(w)
     print()
     print("\n".join(verdicts))
+    print()
+    print("\n".join(sgm_summary(rows, args.time_limit)))
     today = dt.date.today().isoformat()
     stem = f"suite-quick-{today}" if args.quick else f"suite-{today}"
     path = Path(args.out) if args.out else HERE / "results" / f"{stem}.md"
