@@ -165,6 +165,7 @@ def objective_bound(
     rows: ArrayRows | None = None,
     phases: list[np.ndarray] | None = None,
     beta0: list[np.ndarray] | None = None,
+    hidden: bool = False,
 ) -> ObjectiveBound:
     r"""The best of ``steps`` projected Adam iterates of the sign-vector bound.
 
@@ -194,6 +195,9 @@ def objective_bound(
         :math:`\alpha`.
     beta0
         Starting multipliers, one ``(B, m_k)`` per ReLU layer (default 0).
+    hidden
+        Also keep the best iterate's coefficients on each ReLU layer's output
+        (:attr:`ObjectiveBound.hidden`, for choosing a ReLU to split); ``None`` otherwise.
     """
     xl = np.asarray(xl, dtype=DTYPE)
     xu = np.asarray(xu, dtype=DTYPE)
@@ -229,13 +233,13 @@ def objective_bound(
     best_hidden = None
     for it in range(steps + 1):
         grad_on = it < steps
-        val, lam, lam_mu, grads, hidden = _final_pass(
+        val, lam, lam_mu, grads, hid = _final_pass(
             net, s, alphas, fixed, t, xl, xu, rows, grad_on, split
         )
         if best_val is None:
             best_val, best_s, best_lam, best_mu = val, s.copy(), lam, lam_mu
             best_alpha = [a.copy() for a in alphas]
-            best_hidden = hidden
+            best_hidden = hid if hidden else None
             if split is not None:
                 best_beta = [b.copy() for b in split[1]]
         else:
@@ -246,7 +250,8 @@ def objective_bound(
             best_lam = np.where(col, lam, best_lam)
             best_mu = np.where(col, lam_mu, best_mu)
             best_alpha = [np.where(col, a, ba) for a, ba in zip(alphas, best_alpha, strict=True)]
-            best_hidden = [np.where(col, h, bh) for h, bh in zip(hidden, best_hidden, strict=True)]
+            if hidden:
+                best_hidden = [np.where(col, h, bh) for h, bh in zip(hid, best_hidden, strict=True)]
             if split is not None:
                 best_beta = [
                     np.where(col, b, bb) for b, bb in zip(split[1], best_beta, strict=True)

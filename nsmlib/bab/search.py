@@ -116,6 +116,9 @@ class Search:
         self.lr = lr
         self.branching, self.ratio = branching, ratio
         self.split = split
+        # the bound's hidden coefficients rank neurons for ReLU splits: kept only if any can come
+        cont = (~self.grid & (upper > lower)).sum()
+        self.relu_splits = split == "relu" or (split == "auto" and cont > RELU_SPLIT_INPUTS)
         self.seed, self.samples = seed, int(samples)
         self.sizes = [w.shape[0] for w in net.W[:-1]]
         self.rows = rows if rows is not None and rows.m else None
@@ -268,7 +271,7 @@ class Search:
                 boxes += [(node.lower.copy(), node.upper.copy())] * 2
                 owners += [(node, data), (node, data)]
                 for sign in (-1, 1):
-                    phase = [p.copy() for p in data["phase"]]
+                    phase = [p.copy() for p in self._phase(data)]
                     phase[k][i] = sign
                     extra.append({"phase": phase})
                 continue
@@ -301,7 +304,7 @@ class Search:
         relaxation costs the bound most: :math:`|\lambda^k_i| \, \frac{-l_i u_i}{u_i - l_i}`,
         its coefficient in the node's bound times the gap between the upper line and the ReLU
         at the kink (BaBSR, Bunel et al. 2020, with the bound's own coefficients)."""
-        if self.split == "input" or data.get("grid_only") or "hidden" not in data:
+        if not self.relu_splits or data.get("grid_only") or "hidden" not in data:
             return None
         if self.split == "auto":
             free = self.free(node.lower[None], node.upper[None])[0] & ~self.grid
@@ -408,7 +411,7 @@ class Search:
             steps = max(steps, RELU_BOUND_STEPS)
         ob = objective_bound(
             self.net, lb, lo, up, self.t, s0, steps=steps, lr=self.lr, alpha0=alpha0,
-            rows=self.trows, phases=phases, beta0=beta0,
+            rows=self.trows, phases=phases, beta0=beta0, hidden=self.relu_splits,
         )  # fmt: skip
         corner = self.snap(ob.corner.copy(), lo, up)
         X = np.vstack([centre, corner])
@@ -441,13 +444,13 @@ class Search:
                 "alpha": [a[i] for a in ob.alpha],
                 "lam": lam[i],
                 "prior": ([t[i] for t in lb.lower], [t[i] for t in lb.upper]),
-                "hidden": [h[i] for h in ob.hidden] if ob.hidden is not None else None,
-                "phase": [p[i] for p in phases] if phases is not None else self._phase(None),
             }
+            if ob.hidden is not None:
+                data["hidden"] = [h[i] for h in ob.hidden]
+            if phases is not None:  # only below a ReLU split
+                data["phase"] = [p[i] for p in phases]
             if ob.beta is not None:
                 data["beta"] = [b[i] for b in ob.beta]
-            if data["hidden"] is None:
-                del data["hidden"]
             if node.unstable == 0 and time.perf_counter() < deadline:
                 grid_free = bool((free[i] & self.grid).any())
                 pattern = [t[i] >= 0 for t in lb.lower]
