@@ -38,11 +38,20 @@ class AffineLayer:
         :math:`b`, shape ``(out,)``.
     activation
         ``"relu"`` or ``"linear"`` (no activation).
+    kind
+        What the map was read from: ``"dense"``, ``"conv1d"``, ``"convtranspose2d"``,
+        ``"maxpool"``, ... joined by ``+`` where readers composed several (``"conv1d+batchnorm"``).
+        Formulations ignore it; pictures use it with ``shape``.
+    shape
+        The shape of one sample of the layer's output, channels first (``(C, L)`` or
+        ``(C, H, W)``); ``None`` for a plain vector.  The output is that tensor in C order.
     """
 
     weight: np.ndarray
     bias: np.ndarray
     activation: str = "relu"
+    kind: str = field(default="dense", compare=False)
+    shape: tuple[int, ...] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         w = np.asarray(self.weight, dtype=np.float64)
@@ -59,6 +68,11 @@ class AffineLayer:
             raise InputError("a layer holds NaN or infinite weights")
         object.__setattr__(self, "weight", w)
         object.__setattr__(self, "bias", b)
+        if self.shape is not None:
+            shape = tuple(int(n) for n in self.shape)
+            if int(np.prod(shape)) != w.shape[0]:
+                raise DimensionError(f"layer shape {shape} does not hold {w.shape[0]} outputs")
+            object.__setattr__(self, "shape", shape)
 
     @property
     def in_features(self) -> int:
@@ -124,6 +138,21 @@ class NetworkDefinition:
     def describe(self) -> str:
         """``"4 -> [100, 100] -> 201"`` style summary."""
         return f"{self.input_size} -> {self.hidden_sizes} -> {self.output_size}"
+
+    def summary(self) -> list[dict]:
+        """One row per layer: index, kind, output shape, width, activation and nonzero weights
+        (a convolution's matrix is mostly zeros)."""
+        return [
+            {
+                "layer": i,
+                "kind": layer.kind,
+                "shape": layer.shape or (layer.out_features,),
+                "outputs": layer.out_features,
+                "activation": layer.activation,
+                "nonzeros": int(np.count_nonzero(layer.weight)),
+            }
+            for i, layer in enumerate(self.layers)
+        ]
 
     # -- evaluation ------------------------------------------------------------------------
     def _as_batch(self, x: np.ndarray | Sequence[float]) -> tuple[np.ndarray, bool]:
