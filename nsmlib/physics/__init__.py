@@ -111,6 +111,7 @@ SIMULATORS: dict[str, str] = {
     "halftone-8ink": "nsmlib.physics.halftone:eight_ink_simulator",
     "halftone-44ink": "nsmlib.physics.halftone:library_simulator",
     "nanosphere-4shell": "nsmlib.physics.nanosphere:simulator",
+    "metasurface-4cyl": "nsmlib.physics.metasurface:simulator",
     "contoning-11ink": "nsmlib.physics.contoning:simulator",
 }
 
