@@ -205,3 +205,42 @@ def adjoint_search(
     objs = np.abs(network.forward(xs) - targets).sum(axis=1)
     report()
     return xs, objs, it
+
+
+def adjoint_designs(
+    network,
+    target: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    count: int = 10,
+    starts: int = 100,
+    min_distance: float = 0.02,
+    seed: int = 0,
+    time_budget: float | None = None,
+    **options,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ``count`` best distinct designs of a neural-adjoint run for one target.
+
+    Every start descends on its own (each is its own row of :func:`adjoint_search`, so its best
+    iterate is kept rather than only the overall best); the results are sorted by their float64
+    objective, and a design closer than ``min_distance`` (largest difference, as a fraction of
+    each input's range) to a better one is dropped.  Returns ``(designs (m, n), objectives (m,))``
+    with ``m <= count``, best first.
+    """
+    target = np.asarray(target, dtype=np.float64).reshape(-1)
+    lo = np.broadcast_to(np.asarray(lower, float), (network.input_size,))
+    up = np.broadcast_to(np.asarray(upper, float), (network.input_size,))
+    span = np.where(up > lo, up - lo, 1.0)
+    u = np.random.default_rng(seed).random((starts, 1, network.input_size))
+    u[0, 0] = 0.5  # the box centre is one start
+    xs, objs, _ = adjoint_search(
+        network, np.repeat(target[None], starts, axis=0), lo, up, starts=1, init=lo + u * span,
+        seed=seed, time_budget=time_budget, **options,
+    )  # fmt: skip
+    keep: list[int] = []
+    for i in np.argsort(objs, kind="stable"):
+        if all((np.abs(xs[i] - xs[j]) / span).max() > min_distance for j in keep):
+            keep.append(int(i))
+        if len(keep) == count:
+            break
+    return xs[keep], objs[keep]

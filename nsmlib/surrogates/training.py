@@ -62,6 +62,82 @@ def stability_loss(linears, lo, up):
     return torch.cat([t.reshape(-1) for t in terms]).mean()
 
 
+def fit(
+    model,
+    X: np.ndarray,
+    Y: np.ndarray,
+    epochs: int,
+    lr: float = 3e-3,
+    batch_size: int = 256,
+    val_fraction: float = 0.15,
+    seed: int = 0,
+    name: str = "model",
+    progress: bool = True,
+    penalty=None,
+    after_step=None,
+    history: list | None = None,
+    first_epoch: int = 0,
+    label: str = "training",
+    generator=None,
+    min_batch: int = 1,
+) -> tuple[list[tuple[int, float, float]], np.ndarray]:
+    """Adam on the mean squared error of ``model(X) - Y`` plus ``penalty(batch)`` with a cosine
+    learning rate, deterministic given ``seed`` (the same split and batch order on every call).
+
+    Returns the history ``(epoch, train RMSE, validation RMSE)`` every 25 epochs and the
+    validation indices.  ``after_step()`` runs after every optimiser step (pruning masks);
+    ``generator`` (a ``torch.Generator``) carries the batch order on across calls; batches
+    smaller than ``min_batch`` are skipped (batch normalisation needs two samples).
+    """
+    import torch
+
+    rng = np.random.default_rng(seed)
+    n = X.shape[0]
+    perm = rng.permutation(n)
+    n_val = max(1, int(val_fraction * n))
+    val, tr = perm[:n_val], perm[n_val:]
+    Xt = torch.as_tensor(X, dtype=torch.float32)
+    Yt = torch.as_tensor(Y, dtype=torch.float32)
+    gen = generator if generator is not None else torch.Generator().manual_seed(seed)
+    tr_t = torch.as_tensor(tr)
+    history = [] if history is None else history
+
+    def evaluate(epoch: int) -> None:
+        model.eval()
+        with torch.no_grad():
+            tr_rmse = float(((model(Xt[tr]) - Yt[tr]) ** 2).mean().sqrt())
+            va_rmse = float(((model(Xt[val]) - Yt[val]) ** 2).mean().sqrt())
+        history.append((epoch, tr_rmse, va_rmse))
+
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(epochs, 1))
+    it = range(epochs)
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(it, desc=f"{label} {name}", leave=False)
+    for e in it:
+        model.train()
+        order = tr_t[torch.randperm(tr_t.numel(), generator=gen)]
+        for s in range(0, order.numel(), batch_size):
+            idx = order[s : s + batch_size]
+            if idx.numel() < min_batch:
+                continue
+            opt.zero_grad()
+            loss = ((model(Xt[idx]) - Yt[idx]) ** 2).mean()
+            if penalty is not None:
+                loss = loss + penalty(Xt[idx])
+            loss.backward()
+            opt.step()
+            if after_step is not None:
+                after_step()
+        sched.step()
+        if e % 25 == 0 or e == epochs - 1:
+            evaluate(first_epoch + e)
+    model.eval()
+    return history, val
+
+
 def train_mlp(
     X: np.ndarray,
     Y: np.ndarray,
@@ -93,13 +169,6 @@ def train_mlp(
     from torch import nn
 
     torch.manual_seed(seed)
-    rng = np.random.default_rng(seed)
-    n = X.shape[0]
-    perm = rng.permutation(n)
-    n_val = max(1, int(val_fraction * n))
-    val, tr = perm[:n_val], perm[n_val:]
-    Xt = torch.as_tensor(X, dtype=torch.float32)
-    Yt = torch.as_tensor(Y, dtype=torch.float32)
     sizes = [X.shape[1], *hidden, Y.shape[1]]
     mods: list[nn.Module] = []
     for i in range(len(sizes) - 1):
@@ -112,56 +181,33 @@ def train_mlp(
         box = (X.min(axis=0), X.max(axis=0))
     box_lo = torch.as_tensor(np.asarray(box[0], dtype=np.float32)).reshape(1, -1)
     box_up = torch.as_tensor(np.asarray(box[1], dtype=np.float32)).reshape(1, -1)
-    gen = torch.Generator().manual_seed(seed)
-    tr_t = torch.as_tensor(tr)
-    history: list[tuple[int, float, float]] = []
-    masks: list[torch.Tensor] | None = None
+    masks: list[torch.Tensor] = []
 
-    def evaluate(epoch: int) -> None:
+    def penalty(xb):
+        loss = 0.0
+        if l1:
+            loss = loss + l1 * sum(lin.weight.abs().sum() for lin in linears)
+        if stability:
+            rs = stability_loss(linears, box_lo, box_up)
+            if stability_eps:
+                lo = torch.maximum(xb - stability_eps, box_lo)
+                up = torch.minimum(xb + stability_eps, box_up)
+                rs = rs + stability_loss(linears, lo, up)
+            loss = loss + stability * rs
+        return loss
+
+    def apply_masks():
         with torch.no_grad():
-            tr_rmse = float(((model(Xt[tr]) - Yt[tr]) ** 2).mean().sqrt())
-            va_rmse = float(((model(Xt[val]) - Yt[val]) ** 2).mean().sqrt())
-        history.append((epoch, tr_rmse, va_rmse))
+            for lin, mk in zip(linears, masks, strict=True):
+                lin.weight.mul_(mk)
 
-    def run(n_epochs: int, first: int, rate: float, label: str) -> None:
-        opt = torch.optim.Adam(model.parameters(), lr=rate)
-        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(n_epochs, 1))
-        it = range(n_epochs)
-        if progress:
-            from tqdm.auto import tqdm
-
-            it = tqdm(it, desc=f"{label} {name}", leave=False)
-        for e in it:
-            model.train()
-            order = tr_t[torch.randperm(tr_t.numel(), generator=gen)]
-            for s in range(0, order.numel(), batch_size):
-                idx = order[s : s + batch_size]
-                opt.zero_grad()
-                loss = ((model(Xt[idx]) - Yt[idx]) ** 2).mean()
-                if l1:
-                    loss = loss + l1 * sum(lin.weight.abs().sum() for lin in linears)
-                if stability:
-                    rs = stability_loss(linears, box_lo, box_up)
-                    if stability_eps:
-                        xb = Xt[idx]
-                        lo = torch.maximum(xb - stability_eps, box_lo)
-                        up = torch.minimum(xb + stability_eps, box_up)
-                        rs = rs + stability_loss(linears, lo, up)
-                    loss = loss + stability * rs
-                loss.backward()
-                opt.step()
-                if masks is not None:
-                    with torch.no_grad():
-                        for lin, mk in zip(linears, masks, strict=True):
-                            lin.weight.mul_(mk)
-            sched.step()
-            if e % 25 == 0 or e == n_epochs - 1:
-                evaluate(first + e)
-
-    run(epochs, 0, lr, "training")
+    gen = torch.Generator().manual_seed(seed)
+    common = dict(
+        batch_size=batch_size, val_fraction=val_fraction, seed=seed, name=name, generator=gen
+    )
+    history, val = fit(model, X, Y, epochs, lr, progress=progress, penalty=penalty, **common)
     if prune > 0:
         with torch.no_grad():
-            masks = []
             for lin in linears:
                 w = lin.weight.abs().reshape(-1)
                 k = int(prune * w.numel())
@@ -169,10 +215,13 @@ def train_mlp(
                 mk = (lin.weight.abs() > thr).float()
                 lin.weight.mul_(mk)
                 masks.append(mk)
-        run(prune_epochs, epochs, lr / 3, "fine-tuning")
+        fit(
+            model, X, Y, prune_epochs, lr / 3, progress=progress, penalty=penalty,
+            after_step=apply_masks, history=history, first_epoch=epochs,
+            label="fine-tuning", **common,
+        )  # fmt: skip
     from nsmlib.io import read_network
 
-    model.eval()
     net = read_network(model, name=name)
     return TrainingReport(
         network=net,
