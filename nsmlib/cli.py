@@ -7,7 +7,7 @@
                   [--sum S] [--method auto|milp|bab|enumeration|decomposition] [--json]
     nsmlib bounds MODEL [--method ibp|lp|milp] [--select D] [--grid K] [--sum S]
                   [--t-max S] [--workers N | --scheduler ADDR] [--json]
-    nsmlib robustness MODEL --design X --target T --eps E [--lower L] [--upper U]
+    nsmlib robustness MODEL --design X --target T --eps E [--relative] [--lower L] [--upper U]
                       [--time-limit S] [--threads N] [--method auto|bab|milp] [--json]
     nsmlib batch MODEL --targets FILE --out RESULTS.jsonl [--workers N | --scheduler ADDR]
                  [every option of invert]
@@ -264,6 +264,7 @@ def _cmd_robustness(args) -> int:
         _box(args.lower, "lower bound"),
         _box(args.upper, "upper bound"),
         method=args.method,
+        relative=args.relative,
         **opts,
     )
     if args.json:
@@ -373,6 +374,9 @@ def build_parser() -> argparse.ArgumentParser:
     rob.add_argument("--design", required=True, help=".npy/.csv/.json file or comma list")
     rob.add_argument("--target", required=True, help=".npy/.csv/.json file or comma list")
     rob.add_argument("--eps", type=float, required=True, help="perturbation per coordinate")
+    rob.add_argument(
+        "--relative", action="store_true", help="--eps is a fraction of each input's range"
+    )
     rob.add_argument("--lower", default="0")
     rob.add_argument("--upper", default="1")
     rob.add_argument("--time-limit", type=float, default=60.0)

@@ -90,6 +90,8 @@ class RobustnessResult:
         Which method answered: ``bab``, ``milp`` or ``bab+milp`` (the ``auto`` portfolio).
     nodes
         Boxes the branch-and-bound bounded (0 for the MILP alone).
+    relative
+        Whether ``eps`` is a fraction of each input's range.
     """
 
     status: str
@@ -107,6 +109,7 @@ class RobustnessResult:
     message: str = ""
     method: str = "milp"
     nodes: int = 0
+    relative: bool = False
 
     def to_dict(self) -> dict:
         def num(v):
@@ -122,6 +125,7 @@ class RobustnessResult:
             "prediction": [float(v) for v in self.prediction],
             "seconds": float(self.seconds),
             "eps": float(self.eps),
+            "eps_relative": bool(self.relative),
             "binaries": int(self.binaries),
             "trace": [p.as_dict() for p in self.trace],
             "message": self.message,
@@ -166,8 +170,9 @@ class _Part:
     message: str
 
 
-def _perturbation_box(net, design, eps, lower, upper, grid) -> tuple:
-    """Validate the design, ``eps`` and the box; return :math:`\\hat x`, eps, :math:`B`, a note."""
+def _perturbation_box(net, design, eps, lower, upper, grid, relative=False) -> tuple:
+    """Validate the design, ``eps`` and the box; return :math:`\\hat x`, eps, :math:`B`, a note.
+    With ``relative`` the radius per input is ``eps`` times that input's range."""
     x0 = np.asarray(design, dtype=np.float64).reshape(-1)
     if x0.size != net.input_size:
         raise DimensionError(f"design has {x0.size} entries but the network takes {net.input_size}")
@@ -178,14 +183,15 @@ def _perturbation_box(net, design, eps, lower, upper, grid) -> tuple:
     if np.any(x0 < lo_box - 1e-9) or np.any(x0 > up_box + 1e-9):
         raise InputError("the design lies outside the design box")
     note = ""
-    if np.all(x0 - eps <= lo_box) and np.all(x0 + eps >= up_box):
+    radius = eps * (up_box - lo_box) if relative else eps
+    if np.all(x0 - radius <= lo_box) and np.all(x0 + radius >= up_box):
         note = (
             f"eps {eps:g} reaches past the design box on every side: "
             "the worst case is over the whole box"
         )
     steps = DesignSpace.create(net.input_size, lo_box, up_box, grid=grid).steps
     g = Grid(lo_box.copy(), np.asarray(steps, dtype=np.float64))
-    lo, up = g.shrink(np.maximum(lo_box, x0 - eps), np.minimum(up_box, x0 + eps))
+    lo, up = g.shrink(np.maximum(lo_box, x0 - radius), np.minimum(up_box, x0 + radius))
     return x0, eps, _Box(lo, up, g), note
 
 
@@ -328,6 +334,7 @@ def worst_case(
     seed: int = 0,
     method: str = "auto",
     grid=None,
+    relative: bool = False,
 ) -> RobustnessResult:
     r"""The provably worst L1 deviation from ``target`` within ``eps`` of ``design``.
 
@@ -359,6 +366,9 @@ def worst_case(
     grid
         Grid steps per input over ``[lower, upper]`` as in :func:`nsmlib.invert` (``0``:
         continuous): perturbed designs stay on the grid, :math:`x \in B \cap \mathcal G`.
+    relative
+        ``eps`` is a fraction of each input's range: the box is
+        :math:`\hat x \pm \epsilon (\overline x - \underline x)` (inputs in different units).
     """
     t0 = time.perf_counter()
     deadline = t0 + validate.time_limit(time_limit, "time limit")
@@ -366,7 +376,7 @@ def worst_case(
         raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     net = read_network(network)
     t = check_targets(net, target)[0]
-    x0, eps, box, note = _perturbation_box(net, design, eps, lower, upper, grid)
+    x0, eps, box, note = _perturbation_box(net, design, eps, lower, upper, grid, relative)
     threads, capped = validate.threads(threads)
     note = "; ".join(v for v in (capped, note) if v)
     opts = {
@@ -388,7 +398,9 @@ def worst_case(
         parts = [_solve_bab(net, t, box, start, opts, share)]
         if parts[0].status != "optimal":
             parts.append(_solve_milp(net, t, box, parts[0].x, opts, deadline))
-    return _combine(net, t, x0, eps, start, parts, opts["mip_gap"], note, t0)
+    res = _combine(net, t, x0, eps, start, parts, opts["mip_gap"], note, t0)
+    res.relative = bool(relative)
+    return res
 
 
 def _start(net, t, x0, box: _Box, seed: int, deadline: float) -> np.ndarray:

@@ -187,3 +187,24 @@ def _main_to_file(main, argv, path) -> int:
         code = main(argv)
     path.write_text(buf.getvalue())
     return code
+
+
+@pytest.mark.parametrize("method", ["bab", "milp"])
+def test_relative_eps_scales_with_each_inputs_range(method):
+    net = random_mlp([3, 10, 10, 2], seed=6)
+    lower, upper = np.array([0.0, -2.0, 10.0]), np.array([1.0, 2.0, 30.0])
+    x0, t = np.array([0.4, 0.3, 21.0]), np.array([0.2, -0.1])
+    r = worst_case(net, x0, t, 0.02, lower, upper, time_limit=30, threads=1, method=method,
+                   relative=True)  # fmt: skip
+    radius = 0.02 * (upper - lower)
+    assert r.status == "optimal" and r.relative and r.to_dict()["eps_relative"]
+    assert np.all(np.abs(r.worst_design - x0) <= radius + 1e-9)
+    X = x0 + radius * np.random.default_rng(0).uniform(-1, 1, (4000, 3))
+    assert np.abs(net.forward(X) - t).sum(axis=1).max() <= r.bound + 1e-7
+    # with equal ranges, a relative eps is the absolute eps over the range
+    x1 = np.array([0.8, 1.0, 1.2])
+    kw = dict(time_limit=30, threads=1, method=method)
+    rel = worst_case(net, x1, t, 0.01, 0.0, 2.0, relative=True, **kw)
+    ab = worst_case(net, x1, t, 0.02, 0.0, 2.0, **kw)
+    assert rel.objective == pytest.approx(ab.objective, abs=1e-7)
+    assert rel.bound == pytest.approx(ab.bound, abs=1e-6)
