@@ -8,6 +8,8 @@
   and the bound of the MILP alone, the NA + MILP hybrid or the branch-and-bound close live.
 * :class:`~nsmlib.apps.explorer.BranchingExplorerApp` (``apps/04-branching-explorer.ipynb``):
   run nsmlib's branch-and-bound, step through its tree, click a node to see its box and bounds.
+* :class:`~nsmlib.apps.robust.RobustDesignsApp` (``apps/05-robust-designs.ipynb``): search
+  candidate designs, certify each one's worst case within eps, compare them in a bubble plot.
 
 Apps load lazily (``from nsmlib.apps import InversionApp`` imports only that app's module).
 """
@@ -22,6 +24,7 @@ _APPS = {
     "SelectionApp": "nsmlib.apps.selection",
     "GapWatchApp": "nsmlib.apps.gapwatch",
     "BranchingExplorerApp": "nsmlib.apps.explorer",
+    "RobustDesignsApp": "nsmlib.apps.robust",
 }
 
 __all__ = sorted(_APPS)

@@ -4,7 +4,9 @@ r"""Plotly figures of robustness certificates (:mod:`nsmlib.robustness`): what n
 * :func:`robustness_curves`: the certified worst case as a function of the tolerance
   :math:`\epsilon`;
 * :func:`perturbation_samples`: the deviations of sampled perturbations, below their certified
-  bound.
+  bound;
+* :func:`robust_bubbles`: the paper's Fig. 7, one bubble per candidate design at its nominal
+  error, its area the certified growth of the error within :math:`\epsilon`.
 
 Every builder returns a :class:`plotly.graph_objects.Figure` and refuses inconsistent input with
 :class:`~nsmlib.errors.InputError` or :class:`~nsmlib.errors.DimensionError`.  Non-finite values
@@ -36,7 +38,7 @@ from nsmlib.plots._style import (
     new_figure,
 )
 
-__all__ = ["nominal_vs_worst", "perturbation_samples", "robustness_curves"]
+__all__ = ["nominal_vs_worst", "perturbation_samples", "robust_bubbles", "robustness_curves"]
 
 CERTIFIED_COLOUR = "#2ca02c"
 """The certified bound (no perturbation exceeds it)."""
@@ -291,4 +293,275 @@ def perturbation_samples(
     if nominal is not None:
         markers(nominal, "nominal", {"symbol": "circle", "size": 10, "color": NOMINAL_COLOUR})
     fig.update_xaxes(categoryorder="array", categoryarray=names)
+    return fig
+
+
+CERTIFIED = "certified"
+"""Trace of :func:`robust_bubbles`: designs whose worst case is certified (status ``optimal``)."""
+UNCERTIFIED = "not certified"
+"""Trace of :func:`robust_bubbles`: a finite bound, not certified (time limit, stopped)."""
+WAITING = "waiting"
+"""Trace of :func:`robust_bubbles`: no bound yet (or none within the time limit)."""
+SELECTED = "selected"
+"""Trace of :func:`robust_bubbles`: the outline of the selected design."""
+SIZE_KEY = "size key"
+"""Trace of :func:`robust_bubbles`: reference bubbles of known deviation, at the right."""
+BUBBLE_TRACES = (CERTIFIED, UNCERTIFIED, WAITING, SELECTED, SIZE_KEY)
+"""The traces of :func:`robust_bubbles`, always all of them and in this order."""
+UNCERTIFIED_COLOUR = "#ff7f0e"
+WAITING_COLOUR = "#8c8c8c"
+MAX_BUBBLE_PX = 56
+"""Diameter in pixels of the bubble of the largest deviation."""
+MIN_BUBBLE_PX = 5
+"""Smallest bubble radius in pixels (a deviation near zero stays visible)."""
+
+
+def _deviation(row: Mapping[str, Any]) -> float | None:
+    """``bound - objective`` of a row with a finite bound (clipped at 0), else ``None``."""
+    bound = finite_or_none(row.get("bound"))
+    if bound is None:
+        return None
+    return max(bound - float(row["objective"]), 0.0)
+
+
+def _bubble_text(row: Mapping[str, Any], place: int, n: int) -> str:
+    def num(key: str) -> str:
+        v = finite_or_none(row.get(key))
+        return "–" if v is None else f"{v:.5g}"
+
+    lines = [f"<b>design {row.get('index', place - 1)}</b> (place {place} of {n} by nominal)"]
+    lines.append(f"nominal ‖F(x) − t‖₁ {float(row['objective']):.5g}")
+    status = row.get("status")
+    if finite_or_none(row.get("bound")) is None:
+        if status in (None, "waiting"):
+            lines.append("waiting for its worst case")
+        elif status == "stopped":
+            lines.append("stopped before its worst case")
+        else:
+            lines.append(f"no finite bound ({str(status).replace('_', ' ')})")
+            lines.append(f"worst attained {num('worst')}")
+    else:
+        dev = _deviation(row)
+        gap = finite_or_none(row.get("gap"))
+        lines += [
+            f"worst attained {num('worst')}",
+            f"certified bound {num('bound')} (growth ≤ {dev:.5g})",
+            "gap " + ("–" if gap is None else f"{100.0 * gap:.2f} %"),
+            str(status or "").replace("_", " "),
+        ]
+    seconds = finite_or_none(row.get("seconds"))
+    extra = [f"{seconds:.2f} s" if seconds is not None else "", str(row.get("method") or "")]
+    extra = [e for e in extra if e]
+    if extra:
+        lines.append(" · ".join(extra))
+    return "<br>".join(lines)
+
+
+def _nice(v: float) -> float:
+    """``v`` rounded down to 1, 2 or 5 times a power of ten."""
+    if not v > 0:
+        return 0.0
+    p = 10.0 ** np.floor(np.log10(v))
+    return float(max(m for m in (1.0, 2.0, 5.0) if m * p <= v * (1 + 1e-12)) * p)
+
+
+def robust_bubbles(
+    rows: Sequence[Mapping[str, Any]],
+    eps: float,
+    title: str = "",
+    selected: int | None = None,
+    *,
+    height: int = 460,
+    width: int | None = None,
+) -> go.Figure:
+    r"""The paper's Fig. 7: candidate designs at their nominal error, sized by robustness.
+
+    One bubble per design: at ``x`` its place when the designs are sorted by nominal error
+    (``1 .. N``), at ``y`` its nominal error :math:`\|F(\hat x) - t\|_1`, its **area**
+    proportional to the certified deviation ``bound - objective``: the most the error can grow
+    when every input moves by up to :math:`\epsilon`
+    (:math:`W_\epsilon(\hat x) - \|F(\hat x) - t\|_1`, eq. 9).  Small bubbles are robust
+    designs.  A size key at the right shows three reference deviations on the same scale.
+
+    Parameters
+    ----------
+    rows
+        Mappings as :func:`nsmlib.robustness.rank_designs` returns them: ``objective`` (the
+        nominal error, required), ``index`` (names the design; default its position in
+        ``rows``), ``worst`` (the worst case attained), ``bound`` (no perturbation exceeds it),
+        ``gap``, ``status`` (``optimal`` = certified), and optionally ``seconds`` and
+        ``method``.  A row without a finite ``bound`` (its worst case not computed yet, or no
+        bound within the time limit) is drawn as a small hollow marker; its ``status`` may be
+        ``"waiting"`` or ``"stopped"``.  May be empty (every trace empty).
+    eps
+        The tolerance :math:`\epsilon` of the worst cases, for the title.
+    title
+        The title; empty: one naming ``eps``.
+    selected
+        The ``index`` of a row to outline (``None``: none).
+    height, width
+        Layout.
+
+    Returns
+    -------
+    plotly.graph_objects.Figure
+        The traces :data:`BUBBLE_TRACES` in order, always all of them: ``certified`` (green
+        bubbles), ``not certified`` (orange bubbles: finite bound, gap open), ``waiting``
+        (hollow markers), ``selected`` (a ring around the selected bubble) and ``size key``
+        (reference bubbles on a small axis of their own).  Bubble traces use
+        ``marker.sizemode = "area"`` with one shared ``sizeref``; ``marker.size`` is the
+        deviation itself; ``customdata`` holds each point's row ``index``, ``text`` its hover.
+
+    Raises
+    ------
+    InputError
+        For a row without ``objective``, a non-positive ``eps`` or an unknown ``selected``.
+    """
+    e = finite_or_none(eps)
+    if e is None or e <= 0:
+        raise InputError(f"eps must be a positive number, got {eps!r}")
+    if any("objective" not in r for r in rows):
+        raise InputError("every row needs its nominal 'objective'")
+    ids = [int(r.get("index", i)) for i, r in enumerate(rows)]
+    if selected is not None and int(selected) not in ids:
+        raise InputError(f"no row with index {selected!r}; the rows have {sorted(ids)}")
+    n = len(rows)
+    order = sorted(range(n), key=lambda i: (float(rows[i]["objective"]), ids[i]))
+    place = {i: p + 1 for p, i in enumerate(order)}
+    devs = {i: _deviation(rows[i]) for i in range(n)}
+    known = [d for d in devs.values() if d is not None]
+    dmax = max(known, default=0.0)
+    scale = dmax if dmax > 0 else 1.0
+    sizeref = 2.0 * scale / MAX_BUBBLE_PX**2
+    floor = 1e-9 * scale  # plotly hides a size of exactly 0; sizemin then shows it
+
+    def group(ids_in: list[int]) -> dict:
+        return {
+            "x": [place[i] for i in ids_in],
+            "y": [float(rows[i]["objective"]) for i in ids_in],
+            "customdata": [ids[i] for i in ids_in],
+            "text": [_bubble_text(rows[i], place[i], n) for i in ids_in],
+        }
+
+    drawn = [i for i in order if devs[i] is not None]
+    certified = [i for i in drawn if rows[i].get("status") == "optimal"]
+    uncertified = [i for i in drawn if rows[i].get("status") != "optimal"]
+    waiting = [i for i in order if devs[i] is None]
+    fig = new_figure(
+        title=heading(
+            title or f"robust designs (eps = {e:g}): bubble area = certified growth of the error"
+        ),
+        xaxis_title="design, by nominal error",
+        yaxis_title="nominal L1 error ‖F(x) − t‖₁",
+        height=height,
+        width=width,
+        legend={
+            "orientation": "h",
+            "yanchor": "top",
+            "y": -0.16,
+            "x": 0.0,
+            "itemsizing": "constant",
+        },
+        margin={"l": 60, "r": 15, "t": 50, "b": 100},
+        hovermode="closest",
+    )
+    bubble = {"sizemode": "area", "sizeref": sizeref, "sizemin": MIN_BUBBLE_PX}
+    hover = "%{text}<extra></extra>"
+    for name, members, colour in (
+        (CERTIFIED, certified, CERTIFIED_COLOUR),
+        (UNCERTIFIED, uncertified, UNCERTIFIED_COLOUR),
+    ):
+        fig.add_scatter(
+            **group(members),
+            mode="markers",
+            name=name,
+            hovertemplate=hover,
+            marker={
+                **bubble,
+                "size": [max(devs[i], floor) for i in members],
+                "color": colour,
+                "opacity": 0.7,
+                "line": {"color": "white", "width": 1},
+            },
+        )
+    fig.add_scatter(
+        **group(waiting),
+        mode="markers",
+        name=WAITING,
+        hovertemplate=hover,
+        marker={
+            "symbol": "circle-open",
+            "size": 12,
+            "color": WAITING_COLOUR,
+            "line": {"width": 2, "color": WAITING_COLOUR},
+        },
+    )
+    sel = [i for i in range(n) if selected is not None and ids[i] == int(selected)]
+    ring = group(sel)
+    ring_sizes = [1.8 * max(devs[i], floor) if devs[i] is not None else 2.0 * floor for i in sel]
+    fig.add_scatter(
+        **ring,
+        mode="markers",
+        name=SELECTED,
+        hovertemplate=hover,
+        marker={
+            "symbol": "circle-open",
+            "size": ring_sizes,
+            "sizemode": "area",
+            "sizeref": sizeref,
+            "sizemin": MIN_BUBBLE_PX + 8,
+            "color": "black",
+            "line": {"width": 3, "color": "black"},
+        },
+    )
+    key_values = [_nice(dmax), _nice(dmax) / 2.0, _nice(dmax) / 4.0] if dmax > 0 else []
+    fig.add_scatter(
+        x=[1.0] * len(key_values),
+        y=[2.0, 1.0, 0.0][: len(key_values)],
+        text=[f"{v:.3g}" for v in key_values],
+        customdata=[-1] * len(key_values),
+        mode="markers+text",
+        textposition="middle right",
+        name=SIZE_KEY,
+        showlegend=False,
+        hoverinfo="skip",
+        hovertemplate=None,
+        cliponaxis=False,
+        xaxis="x2",
+        yaxis="y2",
+        marker={**bubble, "size": key_values, "color": "#cccccc", "line": {"color": "#888"}},
+    )
+    fig.update_layout(
+        xaxis={
+            "domain": [0.0, 0.84],
+            "tickmode": "array",
+            "tickvals": list(range(1, n + 1)),
+            "range": [0.4, max(n, 1) + 0.6],
+            "zeroline": False,
+        },
+        xaxis2={"domain": [0.86, 1.0], "visible": False, "range": [0.0, 3.0], "fixedrange": True},
+        yaxis2={
+            "anchor": "x2",
+            "domain": [0.1, 0.7],
+            "visible": False,
+            "range": [-0.8, 2.8],
+            "fixedrange": True,
+        },
+        annotations=[
+            {
+                "text": "growth of the error<br>within eps (area)"
+                if dmax > 0
+                else "bubble area:<br>growth within eps",
+                "xref": "paper",
+                "yref": "paper",
+                "x": 1.0,
+                "y": 0.78,
+                "xanchor": "right",
+                "yanchor": "bottom",
+                "showarrow": False,
+                "align": "right",
+                "font": {"size": 11, "color": "#555"},
+            }
+        ],
+    )
     return fig

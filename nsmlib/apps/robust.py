@@ -1,0 +1,556 @@
+r"""App 5: robust designs, the paper's §4.5 and Fig. 7 as a dashboard.
+
+Pick a shipped surrogate and a target (a held-out simulation, the surrogate's own prediction at
+a seeded random design, that prediction perturbed out of reach, or a flat gray for reflectance
+surrogates), a tolerance :math:`\epsilon`, a number of candidates :math:`N` and a time limit
+per worst case, press *Search*.  Off the widget thread, a neural-adjoint run
+(:func:`nsmlib.heuristics.adjoint.adjoint_designs`, every start kept) proposes up to :math:`N`
+distinct candidate designs; they appear at once as hollow markers at their nominal error.  Then
+the certified worst case of each one (eq. 9),
+
+.. math::
+
+    W_\epsilon(\hat x) = \max_{x \in B} \|F(x) - t\|_1, \qquad
+    B = [\max(\underline x, \hat x - \epsilon),\ \min(\overline x, \hat x + \epsilon)],
+
+is computed one after the other (:func:`nsmlib.robustness.worst_case`, one thread each) and
+fills the bubble plot as it arrives (:func:`nsmlib.plots.robustness.robust_bubbles`): the
+bubble's area is the certified growth ``bound - nominal``, green once certified, orange where
+the time limit left a gap.  Of two designs with nearly the same nominal error, the smaller
+bubble is the one to fabricate.
+
+Clicking a bubble selects its design: the table shows the design and its worst perturbation
+side by side (and the perturbation per input), the spectra panel the target, the design's
+prediction and the worst perturbation's prediction.  *Stop* ends the run at once: the worst
+cases certified so far are kept, the others stay hollow (a worst case that was running
+finishes in the background, within its time limit, before the next run's solves start).
+
+``eps`` is in the surrogate's input units, the same for every input (each input moves by up to
+:math:`\pm\epsilon`, clipped to its box); its default is :data:`EPS_FRACTION` of the smallest
+input range (0.7 nm of a 70 nm shell, 0.01 of an ink coverage).  Designs are searched and
+perturbed in the continuous box: a surrogate's grid, ink selection or sum constraints are not
+applied here.
+
+The notebook ``apps/05-robust-designs.ipynb`` only creates and displays
+:class:`RobustDesignsApp`; the logic is tested without a browser::
+
+    app = RobustDesignsApp("photonics-4shell", count=4, time_limit=2)
+    res = app.run(blocking=True)
+    app.select(0)
+    assert "worst" in app.details.value
+"""
+
+from __future__ import annotations
+
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import ipywidgets as w
+import numpy as np
+import plotly.graph_objects as go
+import traitlets
+
+from nsmlib import surrogates
+from nsmlib.apps._figure import FigureWatchdog
+from nsmlib.apps._presets import SurrogatePicker
+from nsmlib.apps._robust_search import (
+    EPS_FRACTION,
+    MAX_COUNT,
+    MAX_TIME_LIMIT,
+    MIN_STARTS,
+    SEARCH_S,
+    STARTS_PER_CANDIDATE,
+    Live,
+    Progress,
+    RobustSearch,
+    search,
+)
+from nsmlib.apps._robust_view import (
+    DESIGN,
+    FIG_HEIGHT,
+    FIG_WIDTH,
+    TARGET,
+    WORST,
+    _Box,
+    _spectra_figure,
+    counts_html,
+    details_html,
+)
+from nsmlib.apps._runner import BackgroundRun, RunControls, state_html
+from nsmlib.apps._settings import Part, _fmt, _row
+from nsmlib.plots import robustness as rb
+
+__all__ = [
+    "DEFAULT_SURROGATES",
+    "EPS_FRACTION",
+    "MAX_COUNT",
+    "MAX_TIME_LIMIT",
+    "METHODS",
+    "Progress",
+    "RobustDesignsApp",
+    "RobustSearch",
+    "default_eps",
+]
+
+#: the first of these that is shipped is selected first
+DEFAULT_SURROGATES = ("metasurface-8cyl", "photonics-4shell")
+#: worst-case method -> label (see :func:`nsmlib.robustness.worst_case`)
+METHODS: dict[str, str] = {"auto": "auto", "bab": "branch-and-bound", "milp": "MILP"}
+#: done status -> words of the status line
+DONE_WORDS = {
+    "optimal": "every worst case certified",
+    "time_limit": "some worst cases not certified within the time limit",
+    "interrupted": "stopped: the worst cases certified so far are kept",
+}
+IDLE = (
+    "press <b>Search</b>: the neural adjoint proposes N designs, then each one's worst case "
+    "within ±eps is certified; click a bubble to see that design and its worst perturbation"
+)
+
+
+def default_eps(s: Any) -> float:
+    """:data:`EPS_FRACTION` of the smallest positive input range of surrogate ``s``."""
+    span = np.asarray(s.upper, dtype=float) - np.asarray(s.lower, dtype=float)
+    span = span[span > 0]
+    return float(f"{EPS_FRACTION * (span.min() if span.size else 1.0):.3g}")  # 0.7, not 0.7000…1
+
+
+class RobustDesignsApp(traitlets.HasTraits):
+    """Search candidates, certify each one's worst case, compare them; widget :attr:`widget`.
+
+    Parameters
+    ----------
+    surrogate
+        Shipped surrogate selected first (default: the first of :data:`DEFAULT_SURROGATES`
+        that is shipped).
+    target
+        Initial target: a preset key (``simulated``, ``reachable``, ``unreachable``,
+        ``gray-0.45``; default ``simulated``, else ``reachable``) or the target's values.
+    eps
+        Tolerance in the surrogate's input units, each input moving by up to ``±eps`` (default
+        :func:`default_eps`).  A newly selected surrogate gets its own default.
+    count
+        Candidates :math:`N` of the neural-adjoint search (at most :data:`MAX_COUNT`).
+    time_limit
+        Seconds per worst case (at most :data:`MAX_TIME_LIMIT`).
+    method
+        Worst-case method, a key of :data:`METHODS`.
+    seed
+        Seed of the random presets and of the search's starts.
+    threads
+        Solver threads of a worst case (1: a served page shares the machine).
+    search_s
+        Seconds of the neural-adjoint search.
+
+    Attributes
+    ----------
+    running : bool
+        Trait, true while a search runs (follows ``runner.running``).
+    state : str
+        Trait, ``"idle"``, ``"running"``, ``"done"`` or ``"error"``.
+    selected : int
+        Trait, the selected candidate (its row ``index``; ``-1``: none).
+    result : RobustSearch or None
+        The last finished (or stopped) search.
+    runner, picker, controls, bubbles, spectra
+        The app's parts (:class:`~nsmlib.apps._runner.BackgroundRun`,
+        :class:`~nsmlib.apps._presets.SurrogatePicker`,
+        :class:`~nsmlib.apps._runner.RunControls`, and the two figures'
+        :class:`~nsmlib.apps._figure.FigureWatchdog`).
+    """
+
+    running = traitlets.Bool(False)
+    state = traitlets.Unicode("idle")
+    selected = traitlets.Int(-1)
+    result = traitlets.Any(None, allow_none=True)
+
+    def __init__(
+        self,
+        surrogate: str | None = None,
+        target: Any = None,
+        eps: float | None = None,
+        count: int = 6,
+        time_limit: float = 5.0,
+        method: str = "auto",
+        seed: int = 0,
+        threads: int = 1,
+        search_s: float = SEARCH_S,
+    ) -> None:
+        super().__init__()
+        names = surrogates.names()
+        if not names:
+            raise RuntimeError("no shipped surrogates found")
+        if surrogate is None:
+            surrogate = next((n for n in DEFAULT_SURROGATES if n in names), names[0])
+        if surrogate not in names:
+            raise ValueError(f"no shipped surrogate {surrogate!r}; choose one of {names}")
+        if method not in METHODS:
+            raise ValueError(f"unknown method {method!r}; choose one of {list(METHODS)}")
+        preset = target if isinstance(target, str) or target is None else None
+        self.threads, self.search_s = max(1, int(threads)), float(search_s)
+        self._defaults = {"surrogate": surrogate, "preset": preset, "seed": int(seed)}
+        self._defaults.update(count=int(count), time_limit=float(time_limit), method=method)
+        self._eps_given: float | None = None if eps is None else float(eps)
+        self.error: BaseException | None = None
+        self._target = np.zeros(0)
+        self._live = Live()
+        self._drawn = -1
+        self._run: dict[str, Any] = {}
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nsm-robust-solve")
+        self.runner = BackgroundRun(
+            self._draw_live, self._finish, self._render_status, name="nsm-robust", noun="search"
+        )
+        traitlets.dlink((self.runner, "running"), (self, "running"))
+        self.picker = p = SurrogatePicker(
+            names,
+            ("simulated", "reachable", "unreachable", "gray"),
+            default="simulated",
+            seed=seed,
+            on_target=self._on_target,
+            on_error=self._render_status,
+            guard=self.runner.require_idle,
+        )
+        stop_tip = "stop the search; the worst cases certified so far are kept"
+        self.controls = c = RunControls(
+            self.runner, "Search", self.run, self.reset, time_limit, stop_tip
+        )
+        c.time_limit_slider.description = "s / worst case"
+        c.time_limit_slider.max = MAX_TIME_LIMIT
+        self._build_settings(count, method)
+        c.lock(*p.controls, self.eps_box, self.count_box, self.method_toggle, c.reset_button)
+        clicks = {name: self._on_click for name in rb.BUBBLE_TRACES if name != rb.SIZE_KEY}
+        self.bubbles = FigureWatchdog(self._bubble_figure, clicks=clicks)
+        self.spectra = FigureWatchdog(_spectra_figure)
+        self.details = w.HTML(layout=w.Layout(margin="4px 0 0 8px", min_height="40px"))
+        self.details.add_class("nsm-details")
+        self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
+        self.description = p.description
+        self.search_button, self.stop_button, self.reset_button = c.buttons
+        self.time_limit_slider, self.status = c.time_limit_slider, c.status
+        self.spectra.box.add_class("nsm-spectra")
+        self.bubbles.box.add_class("nsm-bubbles")
+        figures = w.HBox(
+            [self.bubbles.box, self.spectra.box], layout=w.Layout(flex_flow="row wrap")
+        )
+        self.widget = _Box(
+            [
+                *p.rows(),
+                w.HBox([self.eps_box, self.eps_hint], layout=_row()),
+                w.HBox([self.count_box, self.method_toggle], layout=_row()),
+                c.row(),
+                c.status,
+                figures,
+                self.details,
+            ],
+            [self.bubbles, self.spectra],
+            "nsm-robust-app",
+        )
+        p.select(surrogate, preset=preset)
+        if preset is None and target is not None:
+            self.set_target(target)
+
+    def _build_settings(self, count: int, method: str) -> None:
+        self.eps_box = w.BoundedFloatText(
+            value=1.0,
+            min=1e-12,
+            max=1.0,
+            description="eps",
+            layout=w.Layout(width="200px"),
+            style={"description_width": "40px"},
+        )
+        self.eps_box.add_class("nsm-eps")
+        self.eps_hint = w.HTML(layout=w.Layout(margin="0 0 0 12px"))
+        self.eps_box.observe(lambda _c: self._show_eps_hint(), names="value")
+        self.count_box = w.BoundedIntText(
+            value=int(np.clip(count, 1, MAX_COUNT)),
+            min=1,
+            max=MAX_COUNT,
+            description="candidates N",
+            layout=w.Layout(width="200px"),
+            style={"description_width": "95px"},
+        )
+        self.count_box.add_class("nsm-count")
+        self.method_toggle = w.ToggleButtons(
+            options=[(label, key) for key, label in METHODS.items()],
+            value=method,
+            description="worst case by",
+            style={"button_width": "auto", "description_width": "100px"},
+        )
+        self.method_toggle.add_class("nsm-method")
+
+    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
+        return self.widget._repr_mimebundle_(**kwargs)
+
+    # ------------------------------------------------------------------------------------------
+    # surrogate, target, settings
+    # ------------------------------------------------------------------------------------------
+    figure = Part("bubbles", "figure", "The bubble plot's FigureWidget.")
+    spectra_figure = Part("spectra", "figure", "The spectra panel's FigureWidget.")
+    surrogate = Part("picker", "surrogate", "The selected surrogate.")
+    preset_design = Part("picker", "preset_design", "The design behind a reachable target.")
+    count = Part("count_box", "value", "Candidates of the next search.", settable=True)
+    method = Part("method_toggle", "value", "Worst-case method of the next search.", True)
+    #: ``select_surrogate(name, preset=None)``: select a surrogate, apply a preset
+    select_surrogate = Part("picker", "select", "Select a surrogate and apply a preset.")
+    #: ``set_target_preset(name, seed=None)``: apply a preset; returns the target
+    set_target_preset = Part("picker", "apply", "Apply a target preset; returns the target.")
+
+    @property
+    def target(self) -> np.ndarray:
+        """The current target (a copy)."""
+        return self._target.copy()
+
+    @property
+    def eps(self) -> float:
+        """The tolerance of the next search, in input units."""
+        return float(self.eps_box.value)
+
+    @eps.setter
+    def eps(self, value: float) -> None:
+        v = float(value)
+        if not np.isfinite(v) or v <= 0:
+            raise ValueError(f"eps must be a positive number, got {value!r}")
+        self.eps_box.value = min(v, self.eps_box.max)
+
+    @property
+    def time_limit(self) -> float:
+        """Seconds per worst case of the next search (at most :data:`MAX_TIME_LIMIT`)."""
+        return min(self.controls.time_limit, MAX_TIME_LIMIT)
+
+    @time_limit.setter
+    def time_limit(self, value: float) -> None:
+        self.controls.time_limit = float(np.clip(value, 1.0, MAX_TIME_LIMIT))
+
+    def set_target(self, values: Any) -> None:
+        """Set a target by hand (one value per output)."""
+        v = self.picker.check(values)
+        self.picker.mark_custom()
+        self._on_target(v, False)
+
+    def _on_target(self, target: np.ndarray, new_surrogate: bool) -> None:
+        s = self.surrogate
+        if new_surrogate:
+            self.error, self.state = None, "idle"
+            span = float(np.max(np.asarray(s.upper) - np.asarray(s.lower)))
+            self.eps_box.max = max(span, 1e-9)
+            self.eps_box.step = default_eps(s) / 10
+            given, self._eps_given = self._eps_given, None  # only for the first surrogate
+            self.eps = given if given is not None else default_eps(s)
+            self._show_eps_hint()
+            self._axes(s)
+        self._target = np.array(target, dtype=np.float64)
+        self._clear()
+
+    def _show_eps_hint(self) -> None:
+        s = self.surrogate
+        if s is None:
+            return
+        lo, up = np.asarray(s.lower, dtype=float), np.asarray(s.upper, dtype=float)
+        parts = []
+        for a, b in sorted({(float(a), float(b)) for a, b in zip(lo, up, strict=True)}):
+            pct = 100.0 * self.eps / (b - a) if b > a else np.inf
+            parts.append(f"{pct:.3g} % of [{a:g}, {b:g}]")
+        self.eps_hint.value = (
+            "<span style='color:#555;font-size:90%'>input units: every input may move by "
+            f"±eps within its box; eps = {', '.join(parts[:4])}"
+            f"{' …' if len(parts) > 4 else ''}</span>"
+        )
+
+    def search_options(self) -> dict[str, Any]:
+        """What the next :meth:`run` uses (clamped to the server's limits)."""
+        count = int(np.clip(self.count, 1, MAX_COUNT))
+        return {
+            "eps": self.eps,
+            "count": count,
+            "time_limit": self.time_limit,
+            "method": self.method,
+            "threads": self.threads,
+            "seed": int(self.picker.seed),
+            "starts": max(MIN_STARTS, STARTS_PER_CANDIDATE * count),
+            "search_s": min(self.search_s, MAX_TIME_LIMIT),
+        }
+
+    # ------------------------------------------------------------------------------------------
+    # running
+    # ------------------------------------------------------------------------------------------
+    trace = Part("runner", "trace", "Progress events of the running (or last) search.")
+    updates = Part("runner", "updates", "Live redraws of the running (or last) search.")
+    stop = Part("controls", "stop", "Stop the search; the certified worst cases are kept.")
+    wait = Part("runner", "wait", "``wait(timeout=None)``: the result once the search ended.")
+
+    @property
+    def rows(self) -> list[dict]:
+        """The candidates of the running (or last) search, sorted by nominal error (copies)."""
+        return self._live.snapshot()[1]
+
+    def run(self, blocking: bool = False) -> RobustSearch | None:
+        """Start a search of the current target; with ``blocking`` wait for its result
+        (``None`` if it failed: see :attr:`error`)."""
+        self.runner.require_idle()
+        s, target, opts = self.surrogate, self.target, self.search_options()
+        net, lo, up = s.network, np.asarray(s.lower, float), np.asarray(s.upper, float)
+        live, pool = Live(), self._pool
+        self._live, self._drawn, self._run = live, -1, opts
+        self.result, self.error, self.state = None, None, "running"
+        if self.selected != -1:
+            self.selected = -1  # draws the empty plot through _on_selected
+        else:
+            self._draw_selection([])
+
+        def solve(on_progress: Any, stop: threading.Event) -> RobustSearch:
+            return search(net, target, lo, up, opts, live, pool, on_progress, stop)
+
+        self.runner.start(solve)
+        return self.runner.wait() if blocking else None
+
+    def reset(self) -> None:
+        """Stop any search and restore the defaults."""
+        self.controls.halt()
+        d = self._defaults
+        self.time_limit, self.count, self.method = d["time_limit"], d["count"], d["method"]
+        self.picker.select(d["surrogate"], preset=d["preset"], seed=d["seed"])
+
+    # ------------------------------------------------------------------------------------------
+    # selecting
+    # ------------------------------------------------------------------------------------------
+    def select(self, i: int) -> None:
+        """Select candidate ``i`` (its row ``index``): outline it, fill the table and the
+        spectra panel."""
+        rows = self.rows
+        if not 0 <= int(i) < len(rows):
+            raise ValueError(f"no candidate {i}; there are {len(rows)}")
+        if self.selected != int(i):
+            self.selected = int(i)  # draws through _on_selected
+        else:
+            self._draw_selection(rows)
+
+    @traitlets.observe("selected")
+    def _on_selected(self, _change: dict) -> None:
+        self._draw_selection(self.rows)
+
+    def _on_click(self, trace: Any, points: Any, _state: Any) -> None:
+        inds = list(getattr(points, "point_inds", []) or [])
+        data = list(trace.customdata or [])
+        if inds and 0 <= inds[0] < len(data) and int(data[inds[0]]) >= 0:
+            self.select(int(data[inds[0]]))
+
+    # ------------------------------------------------------------------------------------------
+    # rendering
+    # ------------------------------------------------------------------------------------------
+    def _bubble_figure(self) -> go.FigureWidget:
+        eps = self._run.get("eps") or 1.0
+        fig = rb.robust_bubbles([], eps, width=FIG_WIDTH, height=FIG_HEIGHT)
+        return go.FigureWidget(fig)
+
+    def _redraw(self, force: bool = False) -> list[dict]:
+        """The bubble plot of the current rows (when they changed); returns the rows."""
+        version, rows = self._live.snapshot()
+        if not force and version == self._drawn:
+            return rows
+        self._drawn = version
+        eps = self._run.get("eps") or self.eps
+        sel = self.selected if 0 <= self.selected < len(rows) else None
+        title = f"{len(rows)} candidates, eps = {eps:g}" if rows else f"eps = {eps:g}"
+        new = rb.robust_bubbles(rows, eps, title, sel, width=FIG_WIDTH, height=FIG_HEIGHT)
+        with self.bubbles.edit() as fig:
+            for tr in new.data:
+                old = self.bubbles.trace(tr.name)
+                old.update(x=tr.x, y=tr.y, customdata=tr.customdata, text=tr.text)
+                old.marker.update(tr.marker.to_plotly_json())
+            fig.layout.title = new.layout.title
+            fig.layout.xaxis.update(new.layout.xaxis.to_plotly_json())
+            fig.layout.annotations = new.layout.annotations
+        return rows
+
+    def _axes(self, s: Any) -> None:
+        meta = s.metadata
+        with self.spectra.edit() as fig:
+            fig.layout.xaxis.title.text = str(meta.get("output_axis_name") or "output")
+            fig.layout.yaxis.title.text = str(meta.get("output_name") or "value")
+
+    def _clear(self) -> None:
+        """Forget the shown search (a new target or surrogate)."""
+        self._live, self._drawn, self._run = Live(), -1, {}
+        self.result = None
+        if self.selected != -1:
+            self.selected = -1  # draws through _on_selected
+        else:
+            self._draw_selection([])
+        self._render_status()
+
+    def _draw_selection(self, rows: list[dict], outline: bool = True) -> None:
+        """The design table and the spectra of the selected candidate (and its outline in
+        the bubble plot)."""
+        i = self.selected
+        row = rows[i] if 0 <= i < len(rows) else None
+        if outline:
+            self._redraw(force=True)
+        axis = self.picker.output_axis
+        net = self.surrogate.network
+        with self.spectra.edit() as fig:
+            tgt, des, wor = (self.spectra.trace(n) for n in (TARGET, DESIGN, WORST))
+            tgt.x, tgt.y = axis, self._target
+            if row is None:
+                des.x, des.y, wor.x, wor.y = [], [], [], []
+                fig.layout.title.text = "click a bubble to see its design"
+            else:
+                des.x, des.y = axis, net.forward(row["design"])
+                res = row.get("result")
+                wor.x, wor.y = ([], []) if res is None else (axis, res.prediction)
+                fig.layout.title.text = f"design {i}: target, prediction, worst perturbation"
+        self.details.value = (
+            ""
+            if row is None
+            else details_html(self.surrogate, row, len(rows), self._run.get("eps", self.eps))
+        )
+
+    def _draw_live(self, _trace: list, elapsed: float) -> None:
+        before = self._drawn
+        rows = self._redraw()
+        if self._drawn != before and 0 <= self.selected < len(rows):
+            self._draw_selection(rows, outline=False)  # its worst case may have arrived
+        opts, live = self._run, self._live
+        if self.runner.stopping:
+            stage = "stopping…"
+        elif not rows:
+            stage = f"neural-adjoint search for {opts['count']} candidates…"
+        elif live.current >= 0:
+            stage = f"worst case {live.current + 1} of {len(rows)} (≤ {opts['time_limit']:g} s)…"
+        else:
+            stage = "finishing…"
+        u = self.runner.updates
+        self.controls.show(
+            f"{state_html('running', updates=u)} · {elapsed:.1f} s · {counts_html(rows)}"
+            f" · eps {opts['eps']:g} · <span class='nsm-updates'>update {u}</span>"
+            f" · <span style='color:#666'>{stage}</span>"
+        )
+
+    def _finish(self, res: RobustSearch) -> None:
+        self.result, self.state = res, "done"
+        best = res.most_robust()
+        if self.selected < 0 and res.rows:
+            self.select(best["index"] if best is not None else 0)
+        else:
+            self._draw_selection(res.rows)  # redraws the bubbles too
+        self._render_status()
+
+    def _render_status(self, error: BaseException | None = None) -> None:
+        """The status line (of the ``error`` that just happened, where one is given)."""
+        if error is not None:
+            self.error, self.state = error, "error"
+        self.controls.render(self.state, self.error, self.result, IDLE, self._done_html)
+
+    def _done_html(self, res: RobustSearch) -> str:
+        u = self.runner.updates
+        best = res.most_robust()
+        robust = (
+            ""
+            if best is None
+            else f" · most robust: design {best['index']} (bound {_fmt(best['bound'], '.5g')})"
+        )
+        return (
+            f"{state_html('done', res.status, u)} ({DONE_WORDS[res.status]})"
+            f" · {counts_html(res.rows)}{robust} · eps {res.eps:g} · {res.seconds:.1f} s"
+            f" · <span class='nsm-updates'>update {u}</span>"
+        )
