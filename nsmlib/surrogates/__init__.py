@@ -2,7 +2,9 @@
 
 Each surrogate is three files in ``data/``: ``<name>.pt`` (a state dict of Linear layers),
 ``<name>.onnx`` (the same network as Gemm/Relu nodes) and ``<name>.json`` (metadata: domain,
-input names and ranges, output axis, errors against its generator, seed, recipe).  The registry
+input names and ranges, output axis, errors against its generator, seed, recipe).  A
+convolutional surrogate (``metasurface-8cyl``) ships only its ``.onnx``, whose ``Conv`` and
+``ConvTranspose`` nodes hold the kernels (a dense state dict would hold their matrices).  The registry
 lists whatever ``data/`` holds, so a new surrogate appears in every picker without code changes.
 Rebuild them with ``python -m nsmlib.surrogates.build`` (deterministic given the seeds); the
 build's comparison of training variants is in ``nsmlib/surrogates/REPORT.md``.
@@ -91,7 +93,7 @@ def load(name: str) -> Surrogate:
         raise InputError(f"no shipped surrogate {name!r}; choose one of {names()}")
     meta = json.loads(meta_path.read_text())
     onnx_path = DATA / f"{name}.onnx"
-    if onnx_path.is_file():  # the same weights as the .pt, read without importing torch
+    if onnx_path.is_file():  # the same weights as any .pt, read without importing torch
         from nsmlib.io.onnx_graph import read_onnx
 
         net = read_onnx(onnx_path, name=name)

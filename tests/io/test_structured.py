@@ -143,7 +143,7 @@ def _pinned_outputs_match(net, lo, up, xs) -> None:
                 assert abs(sign * out.objective - net.forward(x)[k]) < 1e-6
 
 
-@pytest.mark.parametrize("kind", ["maxpool1d-signed", "leaky", "convtranspose1d"])
+@pytest.mark.parametrize("kind", IDS)
 def test_milp_with_inputs_pinned_gives_the_forward_pass(kind):
     model, shape = _model(CASES[IDS.index(kind)])
     net = read_torch_module(model, input_shape=shape)
@@ -165,6 +165,17 @@ def test_bounds_hold_on_samples(kind, method):
 
 
 # small ONNX nets, one per new layer kind, inverted to a reachable target
+class _Reshape(nn.Module):
+    """``x.reshape(-1, n)``: exported as an ONNX ``Reshape`` with a constant shape."""
+
+    def __init__(self, n: int):
+        super().__init__()
+        self.n = n
+
+    def forward(self, x):
+        return x.reshape(-1, self.n)
+
+
 def _conv_net_onnx(kind: str) -> tuple[bytes, tuple]:
     torch.manual_seed(7)
     if kind == "conv2d-7x7":  # the shape of OMLT's keras_conv_7x7_relu test model
@@ -172,7 +183,7 @@ def _conv_net_onnx(kind: str) -> tuple[bytes, tuple]:
                               nn.Linear(8, 2))  # fmt: skip
         shape = (1, 7, 7)
     elif kind == "conv-reshape-gemm":  # the shape of OMLT's convx1_gemmx1
-        model = nn.Sequential(nn.Conv2d(1, 2, 3, stride=2), nn.ReLU(), nn.Flatten(),
+        model = nn.Sequential(nn.Conv2d(1, 2, 3, stride=2), nn.ReLU(), _Reshape(8),
                               nn.Linear(8, 3), nn.ReLU(), nn.Linear(3, 2))  # fmt: skip
         shape = (1, 5, 5)
     elif kind == "convtranspose1d-bn":
