@@ -41,19 +41,42 @@ from nsmlib.bounds.base import NetworkBounds, check_box
 DTYPE = np.float64
 
 
+SPARSE_DENSITY = 0.2
+"""A layer matrix with at most this share of nonzeros (a convolution's) and at least
+:data:`SPARSE_MIN_SIZE` entries is held as a scipy CSR array by :class:`ArrayNet`: its products
+cost its nonzeros, and its copies (transposed, split by sign) stay small."""
+SPARSE_MIN_SIZE = 50_000
+
+
+def _keep(w: np.ndarray):
+    if w.size >= SPARSE_MIN_SIZE and np.count_nonzero(w) <= SPARSE_DENSITY * w.size:
+        from scipy.sparse import csr_array
+
+        return csr_array(w)
+    return np.ascontiguousarray(w)
+
+
+def dense(a) -> np.ndarray:
+    """``a`` as a numpy array (rows of a sparse layer, where a product needs them dense)."""
+    return a.toarray() if hasattr(a, "toarray") else a
+
+
 class ArrayNet:
     """The weights of a :class:`~nsmlib.network.NetworkDefinition` as contiguous float64
-    arrays, with the sign splits and stacked rows the bounds use."""
+    arrays, with the sign splits and stacked rows the bounds use; sparse layers (convolutions)
+    as CSR arrays (:data:`SPARSE_DENSITY`).  Every product is ``dense @ W``, which both kinds
+    take."""
 
     def __init__(self, network) -> None:
         self.network = network
-        self.W = [np.ascontiguousarray(layer.weight, dtype=DTYPE) for layer in network.layers]
+        W = [np.asarray(layer.weight, dtype=DTYPE) for layer in network.layers]
+        self.W = [_keep(w) for w in W]
         self.b = [np.ascontiguousarray(layer.bias, dtype=DTYPE) for layer in network.layers]
-        self.WT = [np.ascontiguousarray(w.T) for w in self.W]
-        self.WpT = [np.ascontiguousarray(np.maximum(w, 0.0).T) for w in self.W]
-        self.WnT = [np.ascontiguousarray(np.minimum(w, 0.0).T) for w in self.W]
+        self.WT = [_keep(w.T) for w in W]
+        self.WpT = [_keep(np.maximum(w, 0.0).T) for w in W]
+        self.WnT = [_keep(np.minimum(w, 0.0).T) for w in W]
         # rows W^k and -W^k stacked: one backward pass gives lower and upper bounds of z^k
-        self.W2 = [np.concatenate([w, -w], 0) for w in self.W]
+        self.W2 = [_keep(np.concatenate([w, -w], 0)) for w in W]
         self.b2 = [np.concatenate([b, -b], 0) for b in self.b]
 
     @property
@@ -324,7 +347,7 @@ def layer_bounds(
             if design_rows is not None:
                 m = net.W[0].shape[0]
                 val, _ = concretise_rows(
-                    np.broadcast_to(net.W2[0], (B, *net.W2[0].shape)),
+                    np.broadcast_to(dense(net.W2[0]), (B, *net.W2[0].shape)),
                     np.broadcast_to(net.b2[0], (B, 2 * m)),
                     xl,
                     xu,
@@ -346,7 +369,7 @@ def layer_bounds(
                 m = net.W[k].shape[0]
                 r = rows.size
                 both = np.concatenate([rows, rows + m])
-                lam = np.broadcast_to(net.W2[k][both], (B, 2 * r, net.W[k].shape[1]))
+                lam = np.broadcast_to(dense(net.W2[k][both]), (B, 2 * r, net.W[k].shape[1]))
                 const = np.broadcast_to(net.b2[k][both], (B, 2 * r))
                 lam_x, const = backward(net, lam, const, relax, k - 1)
                 val, _ = concretise_rows(lam_x, const, xl, xu, design_rows)

@@ -66,6 +66,14 @@ RECIPES: dict[str, dict] = {
     ),
     "contoning-11ink": _recipe("contoning-11ink", [50] * 3, 20000, 100, "contoning", "held-out"),
 }
+# the paper's metasurface surrogate (4 x 500 dense with batch normalisation, 3 transposed
+# convolutions, 1 convolution), scaled down to what a build of about 15 minutes on one core fits
+RECIPES["metasurface-8cyl"] = {
+    **_recipe("metasurface-4cyl", [256, 256, 256, 600], 30000, 120, "metasurface", "held-out",
+              ["plain"]),
+    "architecture": {"fc": [256, 256, 256, 600], "start": [8, 75],
+                     "up": [[8, 4, 2, 1], [8, 4, 2, 1], [4, 3, 1, 1]], "kernel": 5},
+}  # fmt: skip
 for _d in (6, 8, 10, 12):
     RECIPES[f"scaling-depth-{_d}"] = _recipe(
         "halftone-8ink", [50] * _d, 20000, 60, "scaling", "gray", SCALING_VARIANTS
@@ -178,23 +186,33 @@ def build(
     X_val = sim.sample(max(500, n_samples // 10), seed=seed + 12345)
     Y_val = sim.simulate(X_val)
     targets = selection_targets(r, sim)
-    results, nets = [], {}
+    results, nets, modules = [], {}, {}
     for variant in r.get("variants", list(VARIANTS)):
         opts = VARIANTS[variant]
         t1 = time.perf_counter()
-        rep = train_mlp(
-            U,
-            Z,
-            r["hidden"],
-            epochs=epochs,
-            seed=seed,
-            name=name,
-            progress=progress,
-            box=(np.zeros(sim.input_size), np.ones(sim.input_size)),
-            **opts,
-        )
+        if "architecture" in r:
+            from nsmlib.surrogates.conv import Decoder, read_module, train_decoder
+
+            module, _, _ = train_decoder(
+                X, Y, sim.lower, sim.upper, Decoder.from_dict(r["architecture"]), epochs,
+                seed=seed, name=name, progress=progress,
+            )  # fmt: skip
+            net = read_module(module, sim.input_size, name)
+            modules[variant] = module
+        else:
+            rep = train_mlp(
+                U,
+                Z,
+                r["hidden"],
+                epochs=epochs,
+                seed=seed,
+                name=name,
+                progress=progress,
+                box=(np.zeros(sim.input_size), np.ones(sim.input_size)),
+                **opts,
+            )
+            net = fold_normalisation(rep.network, lo, span, mean, std, name)
         train_seconds = time.perf_counter() - t1
-        net = fold_normalisation(rep.network, lo, span, mean, std, name)
         pred_tr = net.forward(X)
         val_rmse = float(np.sqrt(np.mean((net.forward(X_val) - Y_val) ** 2)))
         row = {
@@ -220,8 +238,13 @@ def build(
         x["accurate_enough"] = x in ok
         x["shipped"] = x is best
     net = nets[best["variant"]]
-    torch.save(to_state_dict(net), out_dir / f"{name}.pt")
-    to_onnx(net, out_dir / f"{name}.onnx")
+    if modules:  # convolutions ship as Conv nodes; a dense .pt would hold their matrices
+        from nsmlib.io.export import module_to_onnx
+
+        module_to_onnx(modules[best["variant"]], sim.input_size, out_dir / f"{name}.onnx")
+    else:
+        torch.save(to_state_dict(net), out_dir / f"{name}.pt")
+        to_onnx(net, out_dir / f"{name}.onnx")
     meta = {
         "name": name,
         "description": sim.description,
@@ -235,7 +258,8 @@ def build(
         "output_name": sim.output_name,
         "output_axis": np.asarray(sim.output_axis, float).tolist(),
         "output_axis_name": sim.output_axis_name,
-        "hidden": r["hidden"],
+        "hidden": net.hidden_sizes if modules else r["hidden"],
+        **({"architecture": r["architecture"]} if modules else {}),
         "train_rmse": best["train_rmse"],
         "val_rmse": best["val_rmse"],
         "output_std": float(Y_val.std()),

@@ -68,3 +68,36 @@ def test_bad_boxes():
         compute_bounds(net, 0, np.inf)
     with pytest.raises(InputError, match="unknown bound method"):
         compute_bounds(net, 0, 1, "milp-someday")
+
+
+def test_sparse_layers_give_the_same_crown_bounds(monkeypatch):
+    """A convolution's matrix is held sparse by ArrayNet; the bounds and the branch-and-bound's
+    node bound are those of the dense matrices."""
+    import torch
+    from torch import nn
+
+    from nsmlib.bab.objective import objective_bound
+    from nsmlib.bounds import crown
+    from nsmlib.io.torch_module import read_torch_module
+
+    torch.manual_seed(0)
+    model = nn.Sequential(
+        nn.Linear(4, 32), nn.ReLU(), nn.Unflatten(1, (2, 16)), nn.ConvTranspose1d(2, 4, 4, 2, 1),
+        nn.ReLU(), nn.Conv1d(4, 2, 3, padding=1), nn.ReLU(), nn.Flatten(), nn.Linear(64, 3),
+    ).eval()  # fmt: skip
+    net = read_torch_module(model.double())
+    lo, up = np.zeros((3, 4)), np.ones((3, 4))
+    lo[1:, 0], up[2, 1] = 0.5, 0.4
+    dense_net = crown.ArrayNet(net)
+    monkeypatch.setattr(crown, "SPARSE_MIN_SIZE", 0)
+    sparse_net = crown.ArrayNet(net)
+    assert hasattr(sparse_net.W[1], "toarray") and not hasattr(dense_net.W[1], "toarray")
+    a = crown.layer_bounds(dense_net, lo, up, output=True)
+    b = crown.layer_bounds(sparse_net, lo, up, output=True)
+    for la, lb in zip(a.lower + a.upper, b.lower + b.upper, strict=True):
+        np.testing.assert_allclose(la, lb, atol=1e-10)
+    t = np.array([0.1, -0.2, 0.3])
+    s0 = np.tile(np.array([1.0, -1.0, 1.0]), (3, 1))
+    oa = objective_bound(dense_net, a, lo, up, t, s0)
+    ob = objective_bound(sparse_net, b, lo, up, t, s0)
+    np.testing.assert_allclose(oa.value, ob.value, atol=1e-9)

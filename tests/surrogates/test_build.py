@@ -49,3 +49,42 @@ def test_build_selects_a_variant_and_is_deterministic(tmp_path):
     x = np.random.default_rng(1).random((20, 4))
     np.testing.assert_allclose(read_network(a / "tiny.onnx").forward(x), na.forward(x), atol=1e-5)
     assert json.loads((a / "tiny.json").read_text())["simulator"] == "halftone-cmyk"
+
+
+TINY_DECODER = {
+    "simulator": "metasurface-4cyl",
+    "hidden": [16, 150],
+    "samples": 2000,
+    "epochs": 50,
+    "domain": "metasurface",
+    "targets": "held-out",
+    "variants": ["plain"],
+    "architecture": {"fc": [16, 150], "start": [2, 75], "up": [[2, 4, 2, 1], [2, 4, 2, 1]],
+                     "kernel": 3},
+}  # fmt: skip
+
+
+def test_convolutional_recipe_ships_conv_nodes_and_is_deterministic(tmp_path):
+    import onnx
+    import onnxruntime as ort
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    meta = build("dec", quick=True, time_limit=2.0, progress=False, out_dir=a, recipe=TINY_DECODER)
+    build("dec", quick=True, time_limit=2.0, progress=False, out_dir=b, recipe=TINY_DECODER)
+    assert not (a / "dec.pt").exists()  # a dense state dict would hold the convolutions' matrices
+    ops = {n.op_type for n in onnx.load(a / "dec.onnx").graph.node}
+    assert {"ConvTranspose", "Conv", "BatchNormalization"} <= ops
+    assert meta["architecture"] == TINY_DECODER["architecture"]
+    na, nb = read_network(a / "dec.onnx"), read_network(b / "dec.onnx")
+    assert [layer.kind for layer in na.layers][-2:] == ["convtranspose1d", "conv1d"]
+    for la, lb in zip(na.layers, nb.layers, strict=True):
+        np.testing.assert_array_equal(la.weight, lb.weight)
+    # the normalisation is folded: the file predicts spectra in the simulator's units
+    from nsmlib.physics import get
+
+    sim = get("metasurface-4cyl")
+    x = sim.sample(50, seed=3)
+    y = ort.InferenceSession(str(a / "dec.onnx")).run(None, {"x": x.astype(np.float32)})[0]
+    np.testing.assert_allclose(na.forward(x), y, atol=1e-4)
+    assert meta["val_rmse"] < 2 * sim.simulate(x).std()  # trained a little, in the right units
