@@ -9,9 +9,11 @@
 ``lp``
     LP tightening of every unstable neuron (:mod:`nsmlib.bounds.lp`).
 ``auto`` (the default)
-    LP tightening under a time budget (default 5 s): on the paper's photonic nets it removes
-    dozens of unstable neurons in under a second; on deep unregularised nets it would cost
-    minutes for almost nothing, so the budget stops it and the rest keep interval bounds.
+    CROWN, then LP tightening from there under a time budget (default 5 s): on the paper's
+    photonic nets it removes dozens of unstable neurons in under a second; on deep
+    unregularised nets it would cost minutes for almost nothing, so the budget stops it and the
+    rest keep CROWN's bounds (on the metasurface net's small robustness boxes, 81 unstable
+    neurons instead of interval bounds' 5,586).
 ``milp``
     the paper's Algorithm 1 (:mod:`nsmlib.bounds.milp`): interval, then LP, then one MILP per
     neuron still unstable, with the design constraints, keeping the dual bound.
@@ -40,8 +42,13 @@ def crown_bounds(network, lower, upper, **kw) -> NetworkBounds:
 
 
 def auto_bounds(network, lower, upper, time_budget: float | None = None, **kw) -> NetworkBounds:
-    b = lp_bounds(network, lower, upper, time_budget=time_budget or AUTO_BUDGET, **kw)
+    start = crown_bounds(network, lower, upper)
+    kw.pop("start", None)
+    b = lp_bounds(
+        network, lower, upper, time_budget=time_budget or AUTO_BUDGET, start=start, **kw
+    )
     b.method = "auto"
+    b.info["crown_seconds"] = round(start.seconds, 3)
     return b
 
 

@@ -70,6 +70,7 @@ def lp_bounds(
     time_budget: float | None = None,
     progress: bool = False,
     outputs: bool = False,
+    start: NetworkBounds | None = None,
     **_,
 ) -> NetworkBounds:
     """Tighten interval bounds with one pair of LPs per unstable neuron.
@@ -83,6 +84,10 @@ def lp_bounds(
     outputs
         Tighten the output layer too (every output; its bounds are the big-M constants of the
         robustness MILP).
+    start
+        Sound bounds of the same box to start from (``auto`` passes CROWN's), intersected with
+        the interval bounds: neurons they already stabilise need no LP, and every LP is
+        tighter for the tighter layers before it.
     """
     from nsmlib.formulation.matrix import build_milp, layer_expression
 
@@ -91,6 +96,10 @@ def lp_bounds(
     b = interval_bounds(network, lo_in, up_in)
     lows = [x.copy() for x in b.lower]
     ups = [x.copy() for x in b.upper]
+    if start is not None:
+        for l in range(len(lows)):
+            lows[l] = np.maximum(lows[l], start.lower[l])
+            ups[l] = np.maximum(np.minimum(ups[l], start.upper[l]), lows[l])
     tightened = 0
     lps = 0
     complete = True

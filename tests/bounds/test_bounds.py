@@ -101,3 +101,16 @@ def test_sparse_layers_give_the_same_crown_bounds(monkeypatch):
     oa = objective_bound(dense_net, a, lo, up, t, s0)
     ob = objective_bound(sparse_net, b, lo, up, t, s0)
     np.testing.assert_allclose(oa.value, ob.value, atol=1e-9)
+
+
+def test_auto_starts_from_crown_and_stays_sound():
+    net = random_mlp([3, 30, 30, 30, 2], seed=8)
+    lo, up = np.array([0.2, 0.1, 0.4]), np.array([0.3, 0.25, 0.5])
+    crown_b = compute_bounds(net, lo, up, "crown")
+    auto_b = compute_bounds(net, lo, up, "auto", cache=False)
+    x = lo + (up - lo) * np.random.default_rng(0).random((3000, 3))
+    for k, a in enumerate(net.pre_activations(x)):
+        assert np.all(auto_b.lower[k] >= crown_b.lower[k] - 1e-9)
+        assert np.all(auto_b.upper[k] <= crown_b.upper[k] + 1e-9)
+        assert np.all(a >= auto_b.lower[k] - 1e-7) and np.all(a <= auto_b.upper[k] + 1e-7)
+    assert "crown_seconds" in auto_b.info
