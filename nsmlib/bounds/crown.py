@@ -148,10 +148,16 @@ def backward(net: ArrayNet, lam, const, relax, top: int):
     """
     for j in range(top, -1, -1):
         a_l, a_u, c_u = relax[j]
-        neg = np.minimum(lam, 0.0)
-        const = const + _bmv(neg, c_u)
-        # lam+ a_l + lam- a_u = lam a_l + lam- (a_u - a_l)
-        lam = lam * a_l[:, None, :] + neg * (a_u - a_l)[:, None, :]
+        # lam+ a_l + lam- a_u = lam a_l + lam- (a_u - a_l): the second term and lam- c_u live
+        # only on neurons unstable in some box (few, on the small boxes of a deep search)
+        cols = np.flatnonzero(((a_u != a_l) | (c_u != 0.0)).any(0))
+        if cols.size:
+            neg = np.minimum(lam[..., cols], 0.0)
+            const = const + _bmv(neg, c_u[:, cols])
+            extra = neg * (a_u - a_l)[:, None, cols]
+        lam = lam * a_l[:, None, :]
+        if cols.size:
+            lam[..., cols] += extra
         const = const + lam @ net.b[j]
         lam = _rmat(lam, net.W[j])
     return lam, const
