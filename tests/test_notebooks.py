@@ -77,6 +77,7 @@ QUICK: dict[str, dict] = {
     },
     "10-branch-and-bound-seen.ipynb": {"N_GRAY": 1, "TIME_LIMIT": 10.0, "SAMPLES_PER_NODE": 50},
     "11-many-targets-at-once.ipynb": {"QUICK": True, "TIME_LIMIT": 20.0},
+    "12-robust-designs.ipynb": {"QUICK": True},
 }
 """Parameters that keep each notebook's test run short (file name -> papermill parameters)."""
 
