@@ -195,6 +195,11 @@ def _conv_net_onnx(kind: str) -> tuple[bytes, tuple]:
         model = nn.Sequential(nn.Conv1d(1, 2, 2), nn.LeakyReLU(0.1), nn.MaxPool1d(2),
                               nn.Flatten(), nn.Linear(4, 2))  # fmt: skip
         shape = (1, 5)
+    elif kind == "convtranspose2d":
+        model = nn.Sequential(nn.Linear(3, 4), nn.ReLU(), nn.Unflatten(1, (1, 2, 2)),
+                              nn.ConvTranspose2d(1, 2, 2, stride=2), nn.ReLU(), nn.Flatten(),
+                              nn.Linear(32, 2))  # fmt: skip
+        shape = (3,)
     elif kind == "avgpool2d":
         model = nn.Sequential(nn.Conv2d(1, 2, 2), nn.ReLU(), nn.AvgPool2d(2), nn.Flatten(),
                               nn.Linear(2, 2))  # fmt: skip
@@ -205,7 +210,10 @@ def _conv_net_onnx(kind: str) -> tuple[bytes, tuple]:
     return _onnx_bytes(model, shape), shape
 
 
-INVERT = ["conv2d-7x7", "conv-reshape-gemm", "convtranspose1d-bn", "maxpool-leaky", "avgpool2d"]
+INVERT = [
+    "conv2d-7x7", "conv-reshape-gemm", "convtranspose1d-bn", "convtranspose2d", "maxpool-leaky",
+    "avgpool2d",
+]  # fmt: skip
 
 
 @pytest.mark.parametrize("kind", INVERT)
@@ -263,9 +271,7 @@ def _graph(nodes, inits, in_shape, out_shape):
     return helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
 
 
-def test_shape_operators_and_global_pooling_match_onnxruntime():
-    import onnxruntime as ort
-
+def _shape_operators_model():
     rng = np.random.default_rng(3)
     inits = {
         "W": rng.normal(size=(3, 2, 2)).astype(np.float32),
@@ -288,12 +294,31 @@ def test_shape_operators_and_global_pooling_match_onnxruntime():
         helper.make_node("Squeeze", ["u", "ax"], ["v"]),  # (3,)
         helper.make_node("MatMul", ["v", "G"], ["y"]),
     ]  # fmt: skip
-    model = _graph(nodes, inits, [4, 2], [2])
+    return _graph(nodes, inits, [4, 2], [2])
+
+
+def test_shape_operators_and_global_pooling_match_onnxruntime():
+    import onnxruntime as ort
+
+    model = _shape_operators_model()
     net = read_onnx(model)
-    x = rng.normal(size=(16, 4, 2)).astype(np.float32)
+    x = np.random.default_rng(4).normal(size=(16, 4, 2)).astype(np.float32)
     sess = ort.InferenceSession(model.SerializeToString())
     ref = sess.run(None, {"x": x})[0]
     np.testing.assert_allclose(net.forward(x.reshape(16, -1).astype(np.float64)), ref, atol=1e-5)
+
+
+def test_reachable_target_through_shape_operators_is_certified():
+    import onnxruntime as ort
+
+    model = _shape_operators_model()
+    net = read_onnx(model)
+    t = net.forward(np.random.default_rng(5).uniform(0.2, 0.8, size=8))
+    res = InverseProblem(net, t, 0.0, 1.0).solve(time_limit=60, threads=1)
+    assert res.status == "optimal" and res.objective < 1e-5
+    sess = ort.InferenceSession(model.SerializeToString())
+    y = sess.run(None, {"x": res.x.reshape(1, 4, 2).astype(np.float32)})[0]
+    assert np.abs(y[0] - t).sum() < 1e-3
 
 
 @pytest.mark.parametrize(
