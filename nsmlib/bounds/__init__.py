@@ -44,9 +44,7 @@ def crown_bounds(network, lower, upper, **kw) -> NetworkBounds:
 def auto_bounds(network, lower, upper, time_budget: float | None = None, **kw) -> NetworkBounds:
     start = crown_bounds(network, lower, upper)
     kw.pop("start", None)
-    b = lp_bounds(
-        network, lower, upper, time_budget=time_budget or AUTO_BUDGET, start=start, **kw
-    )
+    b = lp_bounds(network, lower, upper, time_budget=time_budget or AUTO_BUDGET, start=start, **kw)
     b.method = "auto"
     b.info["crown_seconds"] = round(start.seconds, 3)
     return b

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+import nsmlib.io.structured as structured
 from nsmlib.errors import InputError, UnsupportedLayerError
-from nsmlib.io import structured
 from nsmlib.io._assemble import RELU, Step, affine, assemble, step_shape
 from nsmlib.io._onnx_proto import attribute_value, onnx_load, to_array
 from nsmlib.io._onnx_proto import load as proto_load

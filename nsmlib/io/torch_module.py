@@ -24,8 +24,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+import nsmlib.io.structured as structured
 from nsmlib.errors import InputError, UnsupportedLayerError
-from nsmlib.io import structured
 from nsmlib.io._assemble import RELU, Step, affine, assemble, step_shape
 from nsmlib.network import NetworkDefinition
 
