@@ -4,12 +4,15 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PORT ?= 8866
+IDLE ?= 600
+MAX_SOLVE ?= 60
 CONSTRAINTS := requirements/constraints.txt
 
-.PHONY: help venv app test test-fast lab lint fix bench bench-quick bench-deps surrogates lock clean
+.PHONY: help venv app serve test test-fast lab lint fix bench bench-quick bench-deps surrogates lock clean
 
 help:
-	@echo "make app     serve the workbench apps with voila on http://localhost:$(PORT)"
+	@echo "make app     serve the workbench apps with voila on http://localhost:$(PORT) (this machine only)"
+	@echo "make serve TOKEN=...   serve them to a class on every interface (IDLE=600 MAX_SOLVE=60 PORT=8866)"
 	@echo "make test    run the whole test suite (notebooks and browser tests included)"
 	@echo "make lab     open the notebooks in JupyterLab"
 	@echo "make lint    ruff check + format check;  make fix: apply formatting, strip notebooks"
@@ -25,8 +28,17 @@ $(STAMP): pyproject.toml $(CONSTRAINTS)
 venv: $(STAMP)
 
 app: $(STAMP)
-	$(BIN)/python -m voila --no-browser --port=$(PORT) --Voila.ip=0.0.0.0 \
-		--VoilaConfiguration.file_allowlist='.*' apps
+	$(BIN)/python -m voila --no-browser --port=$(PORT) --Voila.ip=127.0.0.1 \
+		--Voila.config_file_paths=serve apps
+
+# A class: token, culling of idle kernels, a preheated pool, limits in the kernels (serve/voila.py)
+serve: $(STAMP)
+	@test -n "$(TOKEN)" || { echo "make serve needs a token, e.g.:"; \
+	  echo '  TOKEN=$$($(BIN)/python -c "import secrets; print(secrets.token_hex(16))") make serve'; \
+	  exit 2; }
+	@echo "serving on port $(PORT): open http://<this host>:$(PORT)/?token=<TOKEN>"
+	@NSM_SERVED=1 NSM_TOKEN='$(TOKEN)' NSM_IDLE='$(IDLE)' NSM_MAX_SOLVE='$(MAX_SOLVE)' \
+	  $(BIN)/python -m voila --no-browser --port=$(PORT) --Voila.config_file_paths=serve apps
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -ra

@@ -28,6 +28,7 @@ import ipywidgets as w
 import numpy as np
 import traitlets
 
+from nsmlib.apps import _limits
 from nsmlib.apps._settings import _fmt, _fmt_gap, _kernel_loop, _row
 from nsmlib.methods.run import SolveRun
 from nsmlib.result import InversionResult, TracePoint, relative_gap
@@ -48,6 +49,7 @@ _COLORS = {
     "error": "#d62728",
     "running": "#1f77b4",
     "solving": "#1f77b4",
+    "queued": "#ff7f0e",
 }
 
 
@@ -70,10 +72,15 @@ class BackgroundRun(traitlets.HasTraits):
         Name of the ticker thread.
     noun
         What the app calls a run in its messages.
+    queue
+        The :class:`~nsmlib.apps._limits.SolveQueue` a solve waits in for a free slot;
+        default: the machine's queue when served (``NSM_SERVED=1``), else none.
     """
 
     #: trait, true from :meth:`start` until ``on_result`` (or ``on_error``) returned
     running = traitlets.Bool(False)
+    #: solves ahead of this one in the queue while it waits (0: not waiting)
+    queued = traitlets.Int(0)
 
     def __init__(
         self,
@@ -83,8 +90,13 @@ class BackgroundRun(traitlets.HasTraits):
         redraw_s: float = REDRAW_S,
         name: str = "nsm-run",
         noun: str = "solve",
+        queue: _limits.SolveQueue | None | bool = True,
     ) -> None:
         super().__init__()
+        self.queue = _limits.default_queue() if queue is True else queue or None
+        #: ``listener(runner)`` on the kernel's thread at the start, at every redraw (queued
+        #: or not) and at the end of a solve (the run controls draw the time used)
+        self.listeners: list[Callable[[BackgroundRun], None]] = []
         self.on_progress, self.on_result, self.on_error = on_progress, on_result, on_error
         self.redraw_s, self.name, self.noun = float(redraw_s), name, noun
         self.loop = _kernel_loop()
@@ -134,8 +146,9 @@ class BackgroundRun(traitlets.HasTraits):
         self.result, self.error = None, None
         self._finished, self._outcome_ready = threading.Event(), threading.Event()
         self.started = time.perf_counter()
+        self.queued = 0
         self.running = True
-        self._run = SolveRun(solve)
+        self._run = SolveRun(self._queued(solve) if self.queue is not None else solve)
         self.redraw()
         self._ticker = threading.Thread(target=self._tick, name=self.name, daemon=True)
         self._ticker.start()
@@ -166,12 +179,40 @@ class BackgroundRun(traitlets.HasTraits):
         return self.result
 
     def redraw(self) -> None:
-        """Hand the events so far to ``on_progress`` now (while the solve runs)."""
+        """Hand the events so far to ``on_progress`` now (while the solve runs; while it waits
+        in the queue only the listeners hear of it)."""
         with self._render_lock:
             if self._finished.is_set():
                 return
-            self.updates += 1
-            self.on_progress(self.trace, self.elapsed)
+            if not self.queued:
+                self.updates += 1
+                self.on_progress(self.trace, self.elapsed)
+            self._tell()
+
+    def _tell(self) -> None:
+        for listener in list(self.listeners):
+            try:
+                listener(self)
+            except Exception:  # a listener must not stop the solve
+                pass
+
+    def _queued(self, solve: Callable[..., InversionResult]) -> Callable[..., InversionResult]:
+        """``solve`` run once the queue gave it a slot (its time counts from then)."""
+        queue = self.queue
+
+        def wait_then_solve(on_progress: Any, stop: threading.Event) -> InversionResult:
+            def waiting(n_ahead: int) -> None:
+                self.queued = n_ahead  # the next redraw shows it
+                self.started = time.perf_counter()
+
+            try:
+                with queue.slot(stop, waiting):
+                    self.started, self.queued = time.perf_counter(), 0
+                    return solve(on_progress=on_progress, stop=stop)
+            finally:
+                self.queued = 0
+
+        return wait_then_solve
 
     # -- ticker thread -----------------------------------------------------------------------
     def _drain(self) -> None:
@@ -229,6 +270,7 @@ class BackgroundRun(traitlets.HasTraits):
             finally:
                 self.running = False
                 self._finished.set()
+                self._tell()
 
 
 def best_so_far(trace: Sequence[TracePoint]) -> tuple[float, float, int]:
@@ -287,8 +329,18 @@ def error_html(err: BaseException | None) -> str:
     return f"{state_html('error', 'error')} · {msg}"
 
 
+def queued_html(n_ahead: int) -> str:
+    """The status line of a solve that waits for a free slot of the server."""
+    return (
+        f"{state_html('queued')} · <span class='nsm-queued' data-ahead='{int(n_ahead)}'>"
+        f"queued ({int(n_ahead)} ahead)</span> · <span style='color:#666'>the server runs "
+        "other visitors' solves; yours starts when a core is free</span>"
+    )
+
+
 class RunControls:
-    """The run, stop and (optional) reset buttons, the time-limit slider and the status line.
+    """The run, stop and (optional) reset buttons, the time-limit slider, the bar of the time
+    used and the status line.
 
     Parameters
     ----------
@@ -332,10 +384,11 @@ class RunControls:
             self.reset_button.add_class("nsm-reset")
             self.reset_button.on_click(lambda _b: on_reset())
             self.buttons.append(self.reset_button)
+        cap = _limits.max_solve()
         self.time_limit_slider = w.FloatSlider(
-            value=float(time_limit),
+            value=_limits.clamp_time(time_limit),
             min=1.0,
-            max=max(120.0, float(time_limit)),
+            max=cap if cap is not None else max(120.0, float(time_limit)),
             step=1.0,
             description="time limit (s)",
             readout_format=".0f",
@@ -346,6 +399,19 @@ class RunControls:
         self.time_limit_slider.add_class("nsm-time-limit")
         self.status = w.HTML(layout=w.Layout(margin="6px 0 6px 0", min_height="24px"))
         self.status.add_class("nsm-status")
+        #: the time used of the time limit (of the running or last solve), beside the status
+        self.progress = w.FloatProgress(
+            value=0.0,
+            min=0.0,
+            max=1.0,
+            description="time used",
+            bar_style="info",
+            style={"description_width": "70px"},
+            layout=w.Layout(width="230px"),
+        )
+        self.progress.add_class("nsm-progress")
+        self._run_limit, self._run_started = self.time_limit, -1.0
+        runner.listeners.append(self._on_tick)
         self.run_button.on_click(lambda _b: None if runner.running else on_run())
         self.stop_button.on_click(lambda _b: self.stop())
         traitlets.dlink((runner, "running"), (self.stop_button, "disabled"), operator.not_)
@@ -369,17 +435,43 @@ class RunControls:
 
     @property
     def time_limit(self) -> float:
-        """The time-limit slider's value in seconds."""
-        return float(self.time_limit_slider.value)
+        """The time-limit slider's value in seconds (clamped to the server's cap on one solve,
+        whatever value the page sent)."""
+        return _limits.clamp_time(self.time_limit_slider.value)
 
     @time_limit.setter
     def time_limit(self, value: float) -> None:
+        value = _limits.clamp_time(value)
         self.time_limit_slider.max = max(self.time_limit_slider.max, float(value))
         self.time_limit_slider.value = float(value)
 
     def row(self, *extra: Any, margin: str = "8px 0 0 0") -> w.HBox:
-        """The buttons and the time-limit slider in a row (``extra`` widgets after them)."""
-        return w.HBox([*self.buttons, self.time_limit_slider, *extra], layout=_row(margin=margin))
+        """The buttons, the time-limit slider (``extra`` widgets after them) and the bar of
+        the time used in a row."""
+        return w.HBox(
+            [*self.buttons, self.time_limit_slider, *extra, self.progress],
+            layout=_row(margin=margin),
+        )
+
+    def _on_tick(self, runner: BackgroundRun) -> None:
+        """Draw the time used (and the queue while the solve waits in it)."""
+        bar = self.progress
+        if runner.running:
+            if runner.started != self._run_started:  # a new solve (or it left the queue)
+                self._run_started, self._run_limit = runner.started, self.time_limit
+            if runner.queued:
+                bar.value, bar.bar_style, bar.description = 0.0, "warning", "queued"
+                self.status.value = queued_html(runner.queued)
+                return
+            bar.description, bar.bar_style = "time used", "info"
+            bar.value = min(1.0, runner.elapsed / max(self._run_limit, 1e-9))
+            return
+        res = runner.result
+        if res is not None:
+            bar.value = min(1.0, float(res.seconds) / max(self._run_limit, 1e-9))
+            bar.bar_style = "success" if res.status == "optimal" else "warning"
+        elif runner.error is not None:
+            bar.bar_style = "danger"
 
     def show(self, text: str) -> None:
         """Replace the status line."""

@@ -41,6 +41,7 @@ import traitlets
 
 from nsmlib import surrogates
 from nsmlib.apps._figure import AppBox
+from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
 from nsmlib.apps._presets import NOISE as NOISE
 from nsmlib.apps._presets import SurrogatePicker
@@ -288,8 +289,8 @@ class BranchingExplorerApp(traitlets.HasTraits):
         """What :meth:`run` passes to :meth:`InverseProblem.solve`."""
         return {
             "method": "bab",
-            "time_limit": self.time_limit,
-            "threads": self.threads,
+            "time_limit": clamp_time(self.time_limit),
+            "threads": clamp_threads(self.threads),
             "mip_gap": self.mip_gap,
             "start": None,  # the search finds its own incumbents: the tree shows how
         }

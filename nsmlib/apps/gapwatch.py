@@ -37,6 +37,7 @@ import traitlets
 from nsmlib import problem as problem_module
 from nsmlib import surrogates
 from nsmlib.apps._figure import AppBox, Dashboard
+from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
 from nsmlib.apps._presets import NOISE as NOISE
 from nsmlib.apps._presets import SurrogatePicker
@@ -236,8 +237,8 @@ class GapWatchApp(traitlets.HasTraits):
         """What :meth:`run` passes to :meth:`InverseProblem.solve` in the current mode."""
         opts = dict(MODES[self.mode][1])
         opts.update(
-            time_limit=self.time_limit,
-            threads=self.threads,
+            time_limit=clamp_time(self.time_limit),
+            threads=clamp_threads(self.threads),
             start="gradient" if self.gradient_start else None,
         )
         return opts

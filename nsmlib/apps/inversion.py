@@ -26,6 +26,7 @@ import traitlets
 
 from nsmlib import surrogates
 from nsmlib.apps._figure import AppBox, Dashboard
+from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import CUSTOM, LABELS, SurrogatePicker
 from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html
 from nsmlib.apps._settings import DEFAULT_TIME_LIMIT, REFRESH_S, Part, design_table
@@ -243,7 +244,7 @@ class InversionApp(traitlets.HasTraits):
     # ------------------------------------------------------------------------------------------
     def solve_options(self) -> dict[str, Any]:
         """What :meth:`solve` passes to :meth:`nsmlib.problem.InverseProblem.solve`."""
-        return {"time_limit": self.time_limit, "threads": self.threads}
+        return {"time_limit": clamp_time(self.time_limit), "threads": clamp_threads(self.threads)}
 
     def solve(self, blocking: bool = False) -> InversionResult | None:
         """Solve for the current target in a background thread.

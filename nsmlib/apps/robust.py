@@ -53,6 +53,7 @@ import traitlets
 
 from nsmlib import surrogates
 from nsmlib.apps._figure import FigureWatchdog
+from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import SurrogatePicker
 from nsmlib.apps._robust_search import (
     EPS_FRACTION,
@@ -363,12 +364,12 @@ class RobustDesignsApp(traitlets.HasTraits):
         return {
             "eps": self.eps,
             "count": count,
-            "time_limit": self.time_limit,
+            "time_limit": clamp_time(self.time_limit),
             "method": self.method,
-            "threads": self.threads,
+            "threads": clamp_threads(self.threads),
             "seed": int(self.picker.seed),
             "starts": max(MIN_STARTS, STARTS_PER_CANDIDATE * count),
-            "search_s": min(self.search_s, MAX_TIME_LIMIT),
+            "search_s": clamp_time(min(self.search_s, MAX_TIME_LIMIT)),
         }
 
     # ------------------------------------------------------------------------------------------

@@ -42,6 +42,7 @@ from nsmlib.apps._inks import (
     swatches_html,
     validate_upload,
 )
+from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html, state_html
 from nsmlib.apps._settings import Part, _row
 from nsmlib.methods import SolveOptions, choose
@@ -322,7 +323,7 @@ class SelectionApp:
             self._error("no targets: click pixels or pick random points first")
             return None
         s, tg, D = self.surrogate, self.targets, int(self.d_slider.value)
-        limit, threads = self.time_limit, self.threads
+        limit, threads = clamp_time(self.time_limit), clamp_threads(self.threads)
 
         def solve(**run: Any) -> InversionResult:
             problem = InverseProblem(s.network, tg, s.lower, s.upper, select=D)

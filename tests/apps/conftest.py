@@ -132,6 +132,8 @@ def voila_server(voila_apps_dir: Path, tmp_path_factory):
         f"--port={port}",
         "--Voila.ip=127.0.0.1",
         "--Voila.port_retries=0",  # fail loudly instead of moving port
+        # the project's configuration, as `make app` loads it (the kernel websocket guard)
+        f"--Voila.config_file_paths={REPO_ROOT / 'serve'}",
         "--show_tracebacks=True",  # tracebacks rendered into the page
         "--VoilaConfiguration.file_allowlist=.*",  # /voila/files/<any> (not .py/.ipynb)
         # Voila's POST /voila/api/shutdown/<kernel> (page unload beacon, and

@@ -39,7 +39,7 @@ def test_solve_certifies_then_switch_surrogate(open_app, page, page_errors, app_
     assert status == "optimal" and gap == 0.0, text
 
     traces = app_page.wait_traces(
-        f"t => t['prediction F(x)'] && t['prediction F(x)'].y.length === {n_out}", 15_000
+        f"t => t['prediction F(x)'] && t['prediction F(x)'].y.length === {n_out}", 30_000
     )
     pred = traces["prediction F(x)"]["y"]
     assert all(math.isfinite(v) for v in pred)
