@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -43,6 +42,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from _served import free_port, tail  # tests/apps is on sys.path (pytest's rootdir import mode)
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_APPS_DIR = REPO_ROOT / "apps"
@@ -79,19 +79,6 @@ def _skip_or_fail(reason: str) -> None:
     pytest.skip(reason)
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _tail(path: Path, n: int = 60) -> str:
-    try:
-        return "\n".join(path.read_text(errors="replace").splitlines()[-n:])
-    except OSError:
-        return "<no log>"
-
-
 def pytest_collection_modifyitems(items):
     """Tag every test that needs the browser with the ``browser`` marker
     (declared in pyproject.toml) so ``-m "not browser"`` deselects them."""
@@ -121,7 +108,7 @@ def voila_server(voila_apps_dir: Path, tmp_path_factory):
     except ImportError:
         _skip_or_fail("voila is not installed in this interpreter")
 
-    port = _free_port()
+    port = free_port()
     workdir = tmp_path_factory.mktemp("voila")
     log_path = workdir / "voila.log"
     cmd = [
@@ -173,7 +160,7 @@ def voila_server(voila_apps_dir: Path, tmp_path_factory):
         deadline = time.monotonic() + SERVER_START_TIMEOUT_S
         while True:
             if proc.poll() is not None:
-                pytest.fail(f"voila exited with {proc.returncode}:\n{_tail(log_path)}")
+                pytest.fail(f"voila exited with {proc.returncode}:\n{tail(log_path)}")
             try:
                 with urllib.request.urlopen(base_url + "/voila/tree", timeout=2) as r:
                     if r.status == 200:
@@ -182,7 +169,7 @@ def voila_server(voila_apps_dir: Path, tmp_path_factory):
                 pass
             if time.monotonic() > deadline:
                 pytest.fail(
-                    f"voila did not answer within {SERVER_START_TIMEOUT_S}s:\n{_tail(log_path)}"
+                    f"voila did not answer within {SERVER_START_TIMEOUT_S}s:\n{tail(log_path)}"
                 )
             time.sleep(0.1)
         yield base_url
@@ -190,7 +177,7 @@ def voila_server(voila_apps_dir: Path, tmp_path_factory):
         _stop_process_group(proc)
         log.close()
         if os.environ.get("NSM_VOILA_SHOW_LOG"):
-            print(f"\n----- voila log ({log_path}) -----\n{_tail(log_path, 200)}")
+            print(f"\n----- voila log ({log_path}) -----\n{tail(log_path, 200)}")
 
 
 def _stop_process_group(proc: subprocess.Popen) -> None:
