@@ -146,6 +146,7 @@ def test_six_visitors_solve_at_once_then_leave(browser, served):
             state = pg.locator(".nsm-status .nsm-state").first
             text = pg.locator(".nsm-status").first.inner_text()
             assert state.get_attribute("data-status") == "optimal", text
+            pg.bring_to_front()  # a page in the background may hold its plot's redraw back
             pg.wait_for_function(
                 f"() => {{ const d = ({TRACES_JS})(); return !!d && !!d.prediction"
                 " && d.prediction.length > 0; }",

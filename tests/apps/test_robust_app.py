@@ -98,11 +98,18 @@ def test_search_fills_the_bubbles_live_and_a_click_selects(open_app, page, page_
     first = int(sel.get_attribute("data-selected"))
     other = 0 if first != 0 else 1
     name = "certified" if other + 1 in traces["certified"]["x"] else "not certified"
-    x, y = app_page.on_graph(_POINT_XY_JS, [name, traces[name]["x"].index(other + 1)])
-    page.mouse.move(x, y)
-    page.wait_for_timeout(300)
-    page.mouse.click(x, y)
-    page.wait_for_selector(f".nsm-details .nsm-selection[data-selected='{other}']", timeout=15_000)
+    chosen = f".nsm-details .nsm-selection[data-selected='{other}']"
+    for attempt in range(3):  # the plot may still move between reading the point and clicking
+        x, y = app_page.on_graph(_POINT_XY_JS, [name, traces[name]["x"].index(other + 1)])
+        page.mouse.move(x, y)
+        page.wait_for_timeout(300)
+        page.mouse.click(x, y)
+        try:
+            page.wait_for_selector(chosen, timeout=15_000)
+            break
+        except Exception:
+            if attempt == 2:
+                raise
     n_in = surrogates.load(NET).network.input_size
     assert page.locator(".nsm-details table tr").count() == n_in + 1
     details = page.locator(".nsm-details").first.inner_text()
