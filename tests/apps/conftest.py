@@ -326,7 +326,7 @@ GRAPH_JS = """() => {
          : root.querySelector('.js-plotly-plot');
 }"""
 
-#: JS: the traces ({name, x, y}) of the app's figure, or null
+#: JS: the traces ({name, x, y, customdata}) of the app's figure, or null
 TRACES_JS = f"""() => {{
     const gd = ({GRAPH_JS})();
     if (!gd || !gd.data) return null;
@@ -334,6 +334,7 @@ TRACES_JS = f"""() => {{
         name: t.name,
         x: Array.from(t.x || []),
         y: Array.from(t.y || []),
+        customdata: Array.from(t.customdata || []),
     }}));
 }}"""
 
@@ -352,7 +353,7 @@ class AppPage:
         self.page = page
 
     def traces(self) -> dict:
-        """``{name: {name, x, y}}`` of the figure's traces as the browser draws them."""
+        """``{name: {name, x, y, customdata}}`` of the figure's traces as the browser draws them."""
         data = self.page.evaluate(TRACES_JS)
         return {} if data is None else {t["name"]: t for t in data}
 

@@ -97,15 +97,18 @@ def test_search_fills_the_bubbles_live_and_a_click_selects(open_app, page, page_
     page.wait_for_selector(".nsm-details .nsm-selection", timeout=15_000)
     first = int(sel.get_attribute("data-selected"))
     other = 0 if first != 0 else 1
-    name = "certified" if other + 1 in traces["certified"]["x"] else "not certified"
+    # the bubbles sit at their place by nominal error; customdata names each one's design
+    name = "certified" if other in traces["certified"]["customdata"] else "not certified"
+    point = traces[name]["customdata"].index(other)
     chosen = f".nsm-details .nsm-selection[data-selected='{other}']"
+    page.locator(".nsm-bubbles").first.scroll_into_view_if_needed()
     for attempt in range(3):  # the plot may still move between reading the point and clicking
-        x, y = app_page.on_graph(_POINT_XY_JS, [name, traces[name]["x"].index(other + 1)])
+        x, y = app_page.on_graph(_POINT_XY_JS, [name, point])
         page.mouse.move(x, y)
         page.wait_for_timeout(300)
         page.mouse.click(x, y)
         try:
-            page.wait_for_selector(chosen, timeout=15_000)
+            page.wait_for_selector(chosen, timeout=10_000)
             break
         except Exception:
             if attempt == 2:
@@ -123,7 +126,8 @@ def test_search_fills_the_bubbles_live_and_a_click_selects(open_app, page, page_
     n_out = surrogates.load(NET).network.output_size
     assert spectra["n"] == {"target": n_out, "design F(x)": n_out, "worst case F(x′)": n_out}
     assert all(math.isfinite(v) for v in spectra["y"])
-    app_page.wait_traces(f"t => t.selected.x.length === 1 && t.selected.x[0] === {other + 1}")
+    place = traces[name]["x"][point]
+    app_page.wait_traces(f"t => t.selected.x.length === 1 && t.selected.x[0] === {place}")
     app_page.wait_buttons_idle(".nsm-search")
     app_page.screenshot("NSM_APP5_SCREENSHOT", 1500)
     assert not page_errors, page_errors
