@@ -5,6 +5,7 @@
     nsmlib invert MODEL --target TARGET [--lower L] [--upper U] [--bounds auto|ibp|lp]
                   [--time-limit S] [--threads N] [--mip-gap G] [--select D] [--grid K]
                   [--sum S] [--method auto|milp|bab|enumeration|decomposition] [--json]
+                  [--html REPORT.html]
     nsmlib bounds MODEL [--method ibp|lp|milp] [--select D] [--grid K] [--sum S]
                   [--t-max S] [--workers N | --scheduler ADDR] [--json]
     nsmlib robustness MODEL --design X --target T --eps E [--relative] [--lower L] [--upper U]
@@ -18,6 +19,11 @@ design constraints admit no design (``status: "infeasible"``), ``2`` bad input (
 stderr, and with ``--json`` one object ``{"status": "error", "message": ...}`` on stdout, for
 argument errors too), ``3`` an internal error (a bug: the same one line and JSON object).
 Negative numbers may follow an option directly (``--target -0.1,0.2``).
+
+``invert --html REPORT.html`` also writes a standalone HTML report of the result
+(:mod:`nsmlib.report`: certificate, figures, design table; a shipped surrogate's input names and
+output axis label it); with ``--json`` the object gets ``"report": PATH``.  A path that cannot
+be written is bad input (exit ``2``), found before the solve.
 """
 
 from __future__ import annotations
@@ -112,6 +118,10 @@ def _cmd_invert(args) -> int:
     from nsmlib.io.vectors import read_vector
     from nsmlib.problem import InverseProblem
 
+    if args.html is not None:  # an unwritable report is bad input, found before the solve
+        from nsmlib.report import check_report_path
+
+        check_report_path(args.html)
     net = _resolve_model(args.model)
     target = read_vector(args.target, "target", matrix=True)
     if target.shape[-1] != net.output_size:
@@ -120,17 +130,17 @@ def _cmd_invert(args) -> int:
         )
     opts = _invert_options(args)
     constraints = _design_kwargs(args, net.input_size)
-    problem = InverseProblem(
-        net,
-        target,
-        _box(args.lower, "lower bound"),
-        _box(args.upper, "upper bound"),
-        args.bounds,
-        **constraints,
-    )
+    lower, upper = _box(args.lower, "lower bound"), _box(args.upper, "upper bound")
+    problem = InverseProblem(net, target, lower, upper, args.bounds, **constraints)
     result = problem.solve(**opts)
+    report = None
+    if args.html is not None:  # written before anything is printed: a failure prints one error
+        report = _write_html_report(args, net, target, result, lower, upper)
     if args.json:
-        print(json.dumps(result.to_dict()))
+        out = result.to_dict()
+        if report is not None:
+            out["report"] = str(report)
+        print(json.dumps(out))
     else:
         print(result.summary())
         if result.status == "infeasible":
@@ -140,6 +150,32 @@ def _cmd_invert(args) -> int:
         sys.stderr.write(f"nsmlib: {result.message}\n")
         return EXIT_INFEASIBLE
     return 0
+
+
+def _write_html_report(args, net, target, result, lower, upper):
+    """Write ``--html``: a shipped surrogate's names and axis label it, a model file gets
+    ``x0, x1, ...`` and output indices; the box is the one solved over."""
+    from pathlib import Path
+
+    from nsmlib import surrogates
+    from nsmlib.report import html_report, write_report
+
+    model = str(args.model)
+    named = not Path(model).suffix and not Path(model).is_file() and model in surrogates.names()
+    sur = surrogates.load(model) if named else None
+    page = html_report(
+        result,
+        target,
+        title=f"nsmlib invert {sur.name if sur else Path(model).name}",
+        lower=lower,
+        upper=upper,
+        surrogate=sur,
+        network=net,
+    )
+    path = write_report(args.html, page)
+    if not args.json:
+        sys.stderr.write(f"nsmlib: report written to {path}\n")
+    return path
 
 
 def _design_kwargs(args, inputs: int) -> dict:
@@ -356,6 +392,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_invert_options(inv)
     inv.add_argument("--target", required=True, help=".npy/.csv/.json file or comma list")
     inv.add_argument("--json", action="store_true", help="print one JSON object")
+    inv.add_argument(
+        "--html", default=None, metavar="REPORT.html", help="also write a standalone HTML report"
+    )
     inv.set_defaults(func=_cmd_invert)
     bnd = sub.add_parser("bounds", help="pre-activation bounds and stable/unstable ReLUs")
     bnd.add_argument("model", help=".onnx or .pt file, or a shipped surrogate's name")

@@ -118,6 +118,9 @@ def _sigmoid_onnx(path):
         ("sigmoid", "unsupported layer Sigmoid at node 1"),
         ("bad-number", "neither a .npy/.csv/.json file"),
         ("bad-limit", "--time-limit must be a positive"),
+        ("html-no-folder", "cannot write the report"),
+        ("html-a-folder", "it is a folder"),
+        ("html-before-solve", "cannot write the report"),  # checked before the model is read
     ],
 )
 def test_bad_input_one_line_no_traceback(model_files, tmp_path, case, expect):
@@ -140,7 +143,12 @@ def test_bad_input_one_line_no_traceback(model_files, tmp_path, case, expect):
         "sigmoid": ("invert", tmp_path / "sig.onnx", "--target", "0,0"),
         "bad-number": ("invert", d / "net.onnx", "--target", "one,two"),
         "bad-limit": ("invert", d / "net.onnx", "--target", good, "--time-limit", "-1"),
-    }[case]
+        "html-no-folder": ("invert", d / "net.onnx", "--target", good, "--html", tmp_path / "no/r"),
+        "html-a-folder": ("invert", d / "net.onnx", "--target", good, "--html", tmp_path),
+        "html-before-solve": (
+            "invert", tmp_path / "nope.onnx", "--target", good, "--html", tmp_path / "no/r.html"
+        ),
+    }[case]  # fmt: skip
     if case == "sigmoid":
         _sigmoid_onnx(tmp_path / "sig.onnx")
     p = run(*args, "--json")
@@ -248,3 +256,30 @@ def test_invert_solver_flag_picks_the_solver(model_files, solver):
     out = json.loads(p.stdout)
     assert out["method"] == solver and out["status"] == "optimal"
     assert abs(out["objective"] - np.abs(net.forward(np.array(out["x"])) - t).sum()) < 1e-6
+
+
+@pytest.mark.parametrize("model, as_json", [("demo-peaks-2", True), ("net.onnx", False)])
+def test_invert_html_report(model_files, tmp_path, model, as_json):
+    d, net, t = model_files
+    if model == "demo-peaks-2":
+        from nsmlib.surrogates import load
+
+        s = load(model)
+        target, names = s.network.forward([0.25, 0.6]), s.input_names
+    else:
+        model, target, names = d / model, t, ["x0", "x1", "x2"]
+    path = tmp_path / "report.html"
+    flags = ["--json"] if as_json else []
+    p = run(
+        "invert", model, "--target", ",".join(map(str, target)), "--threads", 1,
+        "--time-limit", 30, "--html", path, *flags,
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    page = path.read_text(encoding="utf-8")
+    assert page.count("* plotly.js v") == 1 and "Certificate" in page
+    assert all(f"<td>{n}</td>" in page for n in names)
+    if as_json:
+        out = json.loads(p.stdout)  # still exactly one object, with the report's path
+        assert out["report"] == str(path) and KEYS <= set(out)
+    else:
+        assert p.stdout.splitlines()[0].startswith("optimal:") and "report" not in p.stdout
