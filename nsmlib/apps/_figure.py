@@ -172,16 +172,21 @@ class Dashboard:
     sources
         Incumbent sources with a marker trace in the gap panel
         (:func:`nsmlib.plots.hybrid.gapwatch_dashboard`); none: the plain dashboard.
+    runs
+        With ``sources``: empty slots for this many earlier runs' curves under the live ones
+        (``run k incumbent`` / ``run k bound``, App 3's run history); 0: none.
     """
 
-    def __init__(self, sources: Sequence[str] = ()) -> None:
+    def __init__(self, sources: Sequence[str] = (), runs: int = 0) -> None:
         self.sources = tuple(sources)
+        self.runs = int(runs)
         self.watch = FigureWatchdog(self._build)
 
     def _build(self) -> Any:
         size = {"width": FIG_WIDTH, "height": FIG_HEIGHT}
         if self.sources:
-            return hp.gapwatch_dashboard(widget=True, sources=self.sources, **size)
+            extra = {"runs": self.runs} if self.runs else {}
+            return hp.gapwatch_dashboard(widget=True, sources=self.sources, **extra, **size)
         return rp.inversion_dashboard(None, widget=True, **size)
 
     @property

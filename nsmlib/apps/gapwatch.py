@@ -11,6 +11,14 @@ neural-adjoint design handed to HiGHS during the solve (``adjoint``, the hybrid 
 with its bound and gap.  The finished (or stopped) solve shows the design in its box and the
 target against the re-simulated prediction.
 
+Every finished (or stopped) run on the same surrogate and target is kept
+(:mod:`nsmlib.apps._runs`, at most :data:`~nsmlib.apps._runs.MAX_RUNS`, the oldest dropped):
+its incumbent (solid) and bound (dashed) stay in the gap panel, one colour per run, under the
+live run's curves, as the paper's Fig. 6 compares the MILP alone with the hybrid on one
+target; a table under the figure lists them (mode, status, objective, bound, gap, seconds to
+the best incumbent, seconds).  *Clear runs* forgets them; another surrogate or target does
+too.
+
 Modes: ``milp`` (HiGHS alone, ``method="milp"``), ``hybrid`` (HiGHS fed by the neural adjoint
 running in a second process) and, where :data:`nsmlib.problem.METHODS` has it, ``bab``
 (nsmlib's own branch-and-bound).  Every mode starts from scratch (``start=None``) unless the
@@ -23,6 +31,7 @@ logic is tested without a browser::
     app.set_target_preset("reachable", seed=0)
     app.mode = "hybrid"
     res = app.run(blocking=True)
+    app.run_history          # [KeptRun(mode="hybrid", status="optimal", ...)]
 """
 
 from __future__ import annotations
@@ -42,12 +51,13 @@ from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
 from nsmlib.apps._presets import NOISE as NOISE
 from nsmlib.apps._presets import SurrogatePicker
 from nsmlib.apps._runner import REDRAW_S, BackgroundRun, RunControls, done_html, live_html
+from nsmlib.apps._runs import MAX_RUNS, KeptRun, RunsPanel, problem_key
 from nsmlib.apps._settings import Part, _row, design_table
 from nsmlib.plots import hybrid as hp
 from nsmlib.problem import InverseProblem
 from nsmlib.result import InversionResult, TracePoint
 
-__all__ = ["GRAY_LEVELS", "MODES", "REDRAW_S", "GapWatchApp", "available_modes"]
+__all__ = ["GRAY_LEVELS", "MAX_RUNS", "MODES", "REDRAW_S", "GapWatchApp", "available_modes"]
 
 #: mode -> (label, solve options)
 MODES: dict[str, tuple[str, dict[str, Any]]] = {
@@ -98,10 +108,13 @@ class GapWatchApp(traitlets.HasTraits):
         Trait, ``"idle"``, ``"running"``, ``"done"`` or ``"error"``.
     result : InversionResult or None
         The last finished (or stopped) solve.
-    runner, picker, controls, dashboard
+    run_history : list of KeptRun
+        The finished (or stopped) runs kept on the current surrogate and target, oldest first.
+    runner, picker, controls, dashboard, runs
         The app's parts (:class:`~nsmlib.apps._runner.BackgroundRun`,
         :class:`~nsmlib.apps._presets.SurrogatePicker`,
-        :class:`~nsmlib.apps._runner.RunControls`, :class:`~nsmlib.apps._figure.Dashboard`).
+        :class:`~nsmlib.apps._runner.RunControls`, :class:`~nsmlib.apps._figure.Dashboard`,
+        :class:`~nsmlib.apps._runs.RunsPanel`).
     """
 
     mode = traitlets.Unicode("milp")
@@ -137,7 +150,7 @@ class GapWatchApp(traitlets.HasTraits):
         self._defaults.update(preset=preset, seed=int(seed), gradient_start=bool(gradient_start))
         self.error: BaseException | None = None
         self._target = np.zeros(0)
-        self._run = {"mode": mode, "time_limit": float(time_limit)}
+        self._run: dict[str, Any] = {"mode": mode, "time_limit": float(time_limit), "key": None}
         self.runner = BackgroundRun(
             self._draw_live, self._finish, self._render_status, name="nsm-gapwatch"
         )
@@ -165,7 +178,9 @@ class GapWatchApp(traitlets.HasTraits):
         self.gradient_box.add_class("nsm-gradient-start")
         c.lock(*p.controls, self.mode_toggle, self.gradient_box)
         traitlets.link((self, "mode"), (self.mode_toggle, "value"))
-        self.dashboard = Dashboard(sources=SOURCES)
+        self.dashboard = Dashboard(sources=SOURCES, runs=MAX_RUNS)
+        self.runs = RunsPanel(self.dashboard, MAX_RUNS)
+        c.lock(self.runs.clear_button)
         self.details = w.HTML(layout=w.Layout(margin="0 0 0 8px"))
         self.details.add_class("nsm-details")
         self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
@@ -179,6 +194,7 @@ class GapWatchApp(traitlets.HasTraits):
                 c.row(),
                 c.status,
                 self.dashboard.watch.box,
+                self.runs.box,
                 self.details,
             ],
             self.dashboard.watch,
@@ -197,6 +213,15 @@ class GapWatchApp(traitlets.HasTraits):
     preset_design = Part("picker", "preset_design", "The design behind a reachable target.")
     time_limit = Part("controls", "time_limit", "The time limit in seconds.", settable=True)
     gradient_start = Part("gradient_box", "value", "Start from the gradient design.", True)
+
+    @property
+    def run_history(self) -> list[KeptRun]:
+        """The runs kept on the current surrogate and target, oldest first."""
+        return self.runs.runs
+
+    def clear_runs(self) -> None:
+        """Forget the kept runs (what *Clear runs* does)."""
+        self.runs.clear()
 
     @property
     def target(self) -> np.ndarray:
@@ -221,6 +246,7 @@ class GapWatchApp(traitlets.HasTraits):
         if new_surrogate:
             self.error, self.state = None, "idle"
         self._target = np.array(target, dtype=np.float64)
+        self.runs.set_problem(problem_key(p.surrogate.name, self._target))
         self.result = None
         self.dashboard.reset(p.surrogate, p.output_axis, self._target, p.preset_design)
         self.details.value = ""
@@ -265,7 +291,8 @@ class GapWatchApp(traitlets.HasTraits):
             problem = InverseProblem(s.network, target, s.lower, s.upper, bounds=bounds, **cons)
             return problem.solve(**opts, **run)
 
-        self._run = {"mode": self.mode, "time_limit": opts["time_limit"]}
+        key = problem_key(s.name, target)
+        self._run = {"mode": self.mode, "time_limit": opts["time_limit"], "key": key}
         self.result, self.error, self.state = None, None, "running"
         self.dashboard.clear_prediction()
         self.dashboard.draw_design(s, None, self.preset_design)
@@ -279,13 +306,14 @@ class GapWatchApp(traitlets.HasTraits):
     wait = Part("runner", "wait", "``wait(timeout=None)``: the result once the solve ended.")
 
     def reset(self) -> None:
-        """Stop any solve and restore the defaults."""
+        """Stop any solve and restore the defaults (the kept runs are forgotten)."""
         self.controls.halt()
         d = self._defaults
         self.time_limit = d["time_limit"]
         self.gradient_start = d["gradient_start"]
         self.mode = d["mode"]
         self.picker.select(d["surrogate"], preset=d["preset"], seed=d["seed"])
+        self.runs.clear()
 
     # ------------------------------------------------------------------------------------------
     # rendering
@@ -317,6 +345,9 @@ class GapWatchApp(traitlets.HasTraits):
         return "incumbents: " + ", ".join(f"{s} {len(d['x'])}" for s, d in marks.items())
 
     def _finish(self, res: InversionResult) -> None:
+        mode, key = self._run["mode"], self._run["key"]
+        if key == problem_key(self.surrogate.name, self._target):  # else: not comparable
+            self.runs.keep(mode, MODES[mode][0], res, key)
         self.dashboard.show(res, self.surrogate, self.picker.output_axis, self.preset_design)
         self.details.value = self._details_html(res)
         self.result, self.state = res, "done"

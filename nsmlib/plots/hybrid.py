@@ -10,7 +10,9 @@ r"""Figures for comparing inverse-design methods: gradient baselines, the MILP a
   of the paper's Fig. 2: the error :math:`\|F(x) - t\|_1` per target and method, its sum over
   the ramp, and the seconds each method took;
 * :func:`gapwatch_dashboard` is the four-panel :func:`nsmlib.plots.results.inversion_dashboard`
-  with one marker trace per source in its gap panel (App 3 updates it in place).
+  with one marker trace per source in its gap panel (App 3 updates it in place), and, with
+  ``runs=k``, ``k`` empty pairs of earlier-run curves under the live ones
+  (:func:`run_trace_name`, :data:`RUN_OVERLAY_COLORS`): the paper's Fig. 6 overlay.
 
 Examples
 --------
@@ -53,11 +55,15 @@ SOURCE_STYLE: dict[str, tuple[str, str]] = {
 }
 #: colours of the runs of :func:`race` and of the methods of the ramp plots, in order
 RUN_COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"]
+#: colours of the earlier runs App 3 keeps under the live one (neither the live incumbent's red
+#: nor the live bound's green)
+RUN_OVERLAY_COLORS = ["#1f77b4", "#9467bd", "#ff7f0e", "#8c564b", "#17becf", "#e377c2"]
 #: y values below this are drawn at it on logarithmic axes (an objective of 1e-15 is 0)
 LOG_FLOOR = 1e-9
 
 __all__ = [
     "LOG_FLOOR",
+    "RUN_OVERLAY_COLORS",
     "SOURCE_STYLE",
     "error_sums",
     "gap_race",
@@ -68,6 +74,7 @@ __all__ = [
     "method_times",
     "race",
     "ramp_errors",
+    "run_trace_name",
     "source_markers",
 ]
 
@@ -75,6 +82,12 @@ __all__ = [
 def marker_name(source: str) -> str:
     """Name of the marker trace of one source (``"found by adjoint"``)."""
     return f"found by {source}"
+
+
+def run_trace_name(k: int, key: str) -> str:
+    """Name of the ``key`` (``incumbent`` or ``bound``) curve of kept run ``k`` (from 1):
+    ``"run 1 incumbent"``."""
+    return f"run {int(k)} {key}"
 
 
 def incumbents_by_source(trace: Any) -> dict[str, dict[str, list[float]]]:
@@ -399,12 +412,21 @@ def method_times(
 def gapwatch_dashboard(
     widget: bool = False,
     sources: Sequence[str] = ("milp", "adjoint", "bab", "gradient", "polish"),
+    runs: int = 0,
     **kw: Any,
 ) -> go.Figure:
     """:func:`~nsmlib.plots.results.inversion_dashboard` with one empty marker trace per
-    source (named :func:`marker_name`) in its gap panel, for an app to fill in place."""
+    source (named :func:`marker_name`) in its gap panel, for an app to fill in place.
+
+    With ``runs`` > 0 also ``runs`` empty pairs of thin step lines, ``run k incumbent``
+    (solid) and ``run k bound`` (dashed) for ``k = 1 .. runs`` (:func:`run_trace_name`),
+    coloured by :data:`RUN_OVERLAY_COLORS`, placed before the live ``incumbent`` so that the
+    live curves draw on top of them; they stay out of the legend (an empty trace draws nothing).
+    """
     fig = rp.inversion_dashboard(None, widget=widget, **kw)
     xa, ya, _ = rp.DASHBOARD_PANELS["gap"]
+    if runs > 0:
+        _add_run_slots(fig, int(runs), "x" + xa[5:], "y" + ya[5:])
     for source in sources:
         fig.add_trace(
             go.Scatter(
@@ -426,3 +448,29 @@ def gapwatch_dashboard(
         bgcolor="rgba(255,255,255,0.75)",
     )  # fmt: skip
     return fig
+
+
+def _add_run_slots(fig: go.Figure, runs: int, xaxis: str, yaxis: str) -> None:
+    """``runs`` empty pairs of earlier-run curves, moved before the live incumbent."""
+    for k in range(1, runs + 1):
+        color = RUN_OVERLAY_COLORS[(k - 1) % len(RUN_OVERLAY_COLORS)]
+        for key, dash in (("incumbent", "solid"), ("bound", "dash")):
+            fig.add_trace(
+                go.Scatter(
+                    x=[],
+                    y=[],
+                    name=run_trace_name(k, key),
+                    mode="lines",
+                    line={"color": color, "dash": dash, "shape": "hv", "width": 1.5},
+                    opacity=0.85,
+                    legendgroup=f"run-{k}",
+                    showlegend=False,
+                    xaxis=xaxis,
+                    yaxis=yaxis,
+                    hovertemplate=f"run {k} {key} · %{{x:.2f}} s: %{{y:.6g}}<extra></extra>",
+                )
+            )
+    data = list(fig.data)
+    at = [tr.name for tr in data].index(rp.INCUMBENT)
+    n = 2 * runs
+    fig.data = data[:at] + data[-n:] + data[at:-n]

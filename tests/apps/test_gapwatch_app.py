@@ -59,3 +59,56 @@ def test_live_updates_then_stop_keeps_a_design(open_app, page, page_errors, app_
     app_page.wait_buttons_idle(".nsm-start")
     app_page.screenshot("NSM_APP3_SCREENSHOT", 1400)
     assert not page_errors, page_errors
+
+
+FAST = "demo-peaks-2"  # the MILP alone certifies a reachable target in about a second
+ROWS = ".nsm-runs tr.nsm-run"
+
+
+def test_two_runs_on_one_target_are_overlaid_then_cleared(open_app, page, page_errors, app_page):
+    """MILP alone, then the hybrid, on one reachable target: both runs stay in the gap panel
+    (``run 1 incumbent``, ``run 2 incumbent``) and in the runs table until *Clear runs*."""
+    open_app(NOTEBOOK, ready=".nsm-start")
+    n_out = surrogates.load(FAST).network.output_size
+    page.locator(".nsm-surrogate select").first.select_option(FAST)
+    page.wait_for_function(
+        "(n) => document.querySelector('.nsm-description').innerText.includes(n)", arg=FAST
+    )
+    app_page.wait_traces(f"t => t.target && t.target.y.length === {n_out}")
+    preset = page.locator(".nsm-preset select").first  # a new surrogate's first preset
+    assert "(reachable)" in preset.evaluate("e => e.options[e.selectedIndex].text")
+    app_page.wait_state("s => s.state === 'idle'", 10_000)
+    assert page.locator(ROWS).count() == 0
+    assert "no finished run yet" in page.locator(".nsm-runs").first.inner_text()
+
+    for n, (mode, label) in enumerate((("milp", "MILP alone"), ("hybrid", "hybrid")), start=1):
+        page.locator(".nsm-mode button", has_text=label).first.click()
+        page.wait_for_timeout(300)  # the toggle reaches the kernel before the click
+        page.locator(".nsm-start").first.click()
+        page.wait_for_function(
+            "([sel, n]) => document.querySelectorAll(sel).length === n", arg=[ROWS, n],
+            timeout=60_000,
+        )  # fmt: skip
+        row = page.locator(ROWS).nth(n - 1)
+        assert row.get_attribute("data-mode") == mode
+        assert row.get_attribute("data-status") == "optimal", page.locator(".nsm-runs").inner_text()
+        app_page.wait_buttons_idle(".nsm-start")
+    traces = app_page.wait_traces(
+        "t => t['run 1 incumbent'].y.length >= 1 && t['run 2 incumbent'].y.length >= 1"
+        " && t['run 2 bound'].y.length >= 1 && t['run 3 incumbent'].y.length === 0",
+        15_000,
+    )
+    assert all(math.isfinite(v) for v in traces["run 1 incumbent"]["y"])
+    assert traces["incumbent"]["y"], "the live run's curve is drawn too"
+    text = page.locator(".nsm-runs").first.inner_text()
+    assert "MILP alone" in text and "hybrid (MILP + neural adjoint)" in text, text
+    app_page.screenshot("NSM_APP3_RUNS_SCREENSHOT", 1500)
+
+    page.locator(".nsm-clear-runs").first.click()
+    page.wait_for_function(
+        "(sel) => document.querySelectorAll(sel).length === 0", arg=ROWS, timeout=15_000
+    )
+    app_page.wait_traces(
+        "t => t['run 1 incumbent'].y.length === 0 && t['run 2 incumbent'].y.length === 0", 15_000
+    )
+    assert not page_errors, page_errors
