@@ -143,10 +143,13 @@ class SurrogatePicker:
         preset_width: str = "420px",
     ) -> None:
         self.names = list(names)
+        #: surrogates offered beyond the registry (App 1's uploads): name -> Surrogate
+        self.extra: dict[str, Any] = {}
         self.offered = tuple(presets)
         self.default, self.fallback, self.keep_preset = default, fallback, keep_preset
         self.on_target, self.on_error, self.guard = on_target, on_error, guard
         self.surrogate: Any = None
+        self._quiet = False  # set while the code itself changes the dropdown
         self.output_axis = np.zeros(0)
         self.output_range = (0.0, 1.0)
         #: the selected preset and seed
@@ -254,7 +257,7 @@ class SurrogatePicker:
         self.guard()
         if name not in self.names:
             raise ValueError(f"no shipped surrogate {name!r}; choose one of {self.names}")
-        s = surrogates.load(name)
+        s = self.extra[name] if name in self.extra else surrogates.load(name)
         self.surrogate = s
         self.output_axis, self.output_range = output_axis(s), output_range(s)
         self.description.value = description_html(s)
@@ -273,6 +276,24 @@ class SurrogatePicker:
         target = self.preset_target(preset)
         self._show_choice()
         self.on_target(target, True)
+
+    def add(self, surrogate: Any, select: bool = True) -> None:
+        """Offer ``surrogate`` (a :class:`~nsmlib.surrogates.Surrogate` not in the registry,
+        e.g. an upload) in the dropdown, replacing one of the same name; ``select``: select it."""
+        self.guard()
+        name = surrogate.name
+        self.extra[name] = surrogate
+        if name not in self.names:
+            self.names.append(name)
+            self._quiet = True  # new options reset the value: not a user's choice
+            try:
+                self.dropdown.options = list(self.names)
+                if self.surrogate is not None:
+                    self.dropdown.value = self.surrogate.name
+            finally:
+                self._quiet = False
+        if select:
+            self.select(name)
 
     def apply(self, name: str, seed: int | None = None) -> np.ndarray | None:
         """Apply preset ``name`` (a key or a label; ``seed``: a new seed) and hand its target
@@ -323,6 +344,8 @@ class SurrogatePicker:
             self.on_error(exc)
 
     def _on_name(self, change: dict) -> None:
+        if self._quiet:
+            return
         if self.surrogate is None or change["new"] != self.surrogate.name:
             self._user(lambda: self.select(change["new"]))
 

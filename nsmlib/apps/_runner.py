@@ -42,6 +42,7 @@ STATUS_WORDS = {
     "time_limit": "time limit reached, not certified",
     "interrupted": "stopped, not certified",
     "infeasible": "no feasible design",
+    "rounded": "continuous optimum rounded onto the grid, not certified on it",
 }
 _COLORS = {
     "optimal": "#2ca02c",

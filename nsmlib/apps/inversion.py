@@ -18,6 +18,8 @@ the logic lives here so it can be tested without a browser::
 
 from __future__ import annotations
 
+import dataclasses
+import html
 from typing import Any
 
 import ipywidgets as w
@@ -25,16 +27,25 @@ import numpy as np
 import traitlets
 
 from nsmlib import surrogates
+from nsmlib.apps._bounds_view import BoundsView
+from nsmlib.apps._export import ExportBar
 from nsmlib.apps._figure import AppBox, Dashboard
 from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import CUSTOM, LABELS, SurrogatePicker
 from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html
-from nsmlib.apps._settings import DEFAULT_TIME_LIMIT, REFRESH_S, Part, design_table
+from nsmlib.apps._settings import DEFAULT_TIME_LIMIT, REFRESH_S, Part, _row, design_table
 from nsmlib.apps._targets import TargetSliders
+from nsmlib.apps._upload import ModelUpload
 from nsmlib.problem import InverseProblem
-from nsmlib.result import InversionResult, TracePoint
+from nsmlib.result import InversionResult, TracePoint, relative_gap
 
-__all__ = ["PRESETS", "InversionApp"]
+__all__ = ["GRID_MODES", "PRESETS", "InversionApp", "rounded_result"]
+
+#: how a surrogate with gridded inputs (integer layer counts, 10 nm shells) is solved
+GRID_MODES: dict[str, str] = {
+    "integer": "integer (MILP on the grid)",
+    "rounded": "rounded (continuous optimum, rounded)",
+}
 
 #: target presets of App 1: key -> label shown in the picker
 PRESETS: dict[str, str] = {k: LABELS[k] for k in ("simulated", "reachable", "flat", "bump", CUSTOM)}
@@ -134,6 +145,22 @@ class InversionApp(traitlets.HasTraits):
         self.dashboard = Dashboard()
         self.details = w.HTML(layout=w.Layout(margin="0 0 0 8px"))
         self.details.add_class("nsm-details")
+        self.bounds_view = BoundsView()
+        self.grid_toggle = w.ToggleButtons(
+            options=[(label, key) for key, label in GRID_MODES.items()],
+            value="integer",
+            description="grid",
+            style={"button_width": "240px", "description_width": "35px"},
+            layout=w.Layout(display="none"),
+        )
+        self.grid_toggle.add_class("nsm-grid-mode")
+        self.upload = ModelUpload(p.add, self.runner.require_idle)
+        self.export = ExportBar(self._export_context)
+        c.lock(self.bounds_view.toggle, self.grid_toggle, self.upload.button)
+        #: per (surrogate, target): the objective of each grid mode solved (Fig. 5)
+        self._grid_objectives: dict[str, float] = {}
+        self._grid_key: tuple | None = None
+        self._problem: InverseProblem | None = None
         self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
         self.description, self.target_hint = p.description, p.hint
         self.sliders_box = self.target_sliders.box
@@ -142,11 +169,15 @@ class InversionApp(traitlets.HasTraits):
         self.widget = AppBox(
             [
                 *p.rows(),
+                self.upload.row,
                 self.sliders_box,
+                w.HBox([self.bounds_view.toggle, self.grid_toggle], layout=_row()),
                 c.row(margin="10px 0 0 0"),
                 c.status,
                 self.dashboard.watch.box,
                 self.details,
+                self.export.row,
+                self.bounds_view.box,
             ],
             self.dashboard.watch,
             "nsm-inversion-app",
@@ -216,6 +247,10 @@ class InversionApp(traitlets.HasTraits):
             self.result, self.error, self.state = None, None, "idle"
             self.dashboard.reset(p.surrogate, p.output_axis, target, p.preset_design)
             self.details.value = ""
+            self.bounds_view.reset(p.surrogate)
+            gridded = "grid" in p.surrogate.design_constraints()
+            self.grid_toggle.layout.display = None if gridded else "none"
+            self.export.refresh()
         else:
             self.target_sliders.move(target)
             self._draw_target()
@@ -246,6 +281,40 @@ class InversionApp(traitlets.HasTraits):
         """What :meth:`solve` passes to :meth:`nsmlib.problem.InverseProblem.solve`."""
         return {"time_limit": clamp_time(self.time_limit), "threads": clamp_threads(self.threads)}
 
+    @property
+    def bounds_method(self) -> str:
+        """The bound method of the next solve (a key of :func:`nsmlib.bounds.compute_bounds`)."""
+        return self.bounds_view.method
+
+    @bounds_method.setter
+    def bounds_method(self, value: str) -> None:
+        self.bounds_view.method = value
+
+    @property
+    def grid_mode(self) -> str:
+        """``integer`` (the MILP on the grid) or ``rounded`` (the continuous optimum rounded
+        onto the grid); it matters only for a surrogate with gridded inputs."""
+        return str(self.grid_toggle.value)
+
+    @grid_mode.setter
+    def grid_mode(self, value: str) -> None:
+        if value not in GRID_MODES:
+            raise ValueError(f"unknown grid mode {value!r}; one of {list(GRID_MODES)}")
+        self.grid_toggle.value = value
+
+    def constraints(self) -> tuple[dict[str, Any], bool]:
+        """The design constraints the next solve passes, and whether it rounds afterwards."""
+        c = dict(self.surrogate.design_constraints())
+        rounding = "grid" in c and self.grid_mode == "rounded"
+        if rounding:
+            c.pop("grid")
+        return c, rounding
+
+    def load_model(self, name: str, content: bytes) -> Any:
+        """Read an uploaded model file (``.onnx`` or ``.pt``, see :mod:`nsmlib.apps._upload`)
+        and select it; ``None`` (and a message beside the upload button) when refused."""
+        return self.upload.load(name, content)
+
     def solve(self, blocking: bool = False) -> InversionResult | None:
         """Solve for the current target in a background thread.
 
@@ -262,18 +331,29 @@ class InversionApp(traitlets.HasTraits):
         """
         self.runner.require_idle()
         s, target, opts = self.surrogate, self.target, self.solve_options()
+        method, (constraints, rounding) = self.bounds_method, self.constraints()
 
         def solve(**run: Any) -> InversionResult:
             # built in the solve's thread, so that a failure shows in the status line
             problem = InverseProblem(
-                s.network, target, s.lower, s.upper, bounds="auto", **s.design_constraints()
+                s.network, target, s.lower, s.upper, bounds=method, **constraints
             )
-            return problem.solve(**opts, **run)
+            self._problem = problem
+            # a chosen bound method means the MILP on those bounds (one binary per unstable
+            # ReLU); ``auto`` lets the portfolio pick (the branch-and-bound brings its own)
+            chosen = {} if method == "auto" else {"method": "milp"}
+            res = problem.solve(**opts, **chosen, **run)
+            if problem.bounds_pending:  # enumeration needs none; the chart shows them anyway
+                problem.bounds_budget_default(min(5.0, opts["time_limit"] / 4))
+            _ = problem.bounds
+            return rounded_result(res, s) if rounding else res
 
         self._limit = opts["time_limit"]
         self._solve_target, self._target_edited = target, False
         self.result, self.error, self.state = None, None, "solving"
         self.dashboard.clear_prediction()
+        self._problem = None
+        self.export.refresh()
         self.runner.start(solve)
         return self.runner.wait() if blocking else None
 
@@ -309,7 +389,28 @@ class InversionApp(traitlets.HasTraits):
         self.dashboard.show(res, self.surrogate, self.picker.output_axis, self.preset_design)
         self.details.value = self._details_html(res)
         self.result, self.state = res, "done"
+        problem = self._problem
+        if problem is not None and not problem.bounds_pending:
+            self.bounds_view.add(self.bounds_view.method, problem.bounds)
+        if "grid" in self.surrogate.design_constraints() and res.x is not None:
+            key = (self.surrogate.name, self._solve_target.tobytes())
+            if key != self._grid_key:
+                self._grid_key, self._grid_objectives = key, {}
+            self._grid_objectives["rounded" if res.status == "rounded" else "integer"] = float(
+                res.objective
+            )
+        self.export.refresh()
         self._render_status()
+
+    def _export_context(self) -> dict[str, Any] | None:
+        res = self.result
+        if res is None or self._solve_target is None:
+            return None
+        notes = [f"bounds: {res.bounds_method}", f"target preset: {self.picker.preset}"]
+        if res.message:
+            notes.append(res.message)
+        return {"result": res, "target": self._solve_target, "surrogate": self.surrogate,
+                "notes": notes}  # fmt: skip
 
     def _render_status(self, error: BaseException | None = None) -> None:
         """The status line (of the ``error`` that just happened, where one is given)."""
@@ -326,8 +427,20 @@ class InversionApp(traitlets.HasTraits):
         )
         return (
             f"{done_html(res)} · {res.binaries} binaries"
-            f" · unstable ReLUs per layer [{unstable}]{stale}"
+            f" · unstable ReLUs per layer [{unstable}]{self._grid_html()}{stale}"
         )
+
+    def _grid_html(self) -> str:
+        """The integer optimum against the rounded continuous optimum (the paper's Fig. 5),
+        once both were solved for this target."""
+        g = self._grid_objectives
+        if not g:
+            return ""
+        attrs = " ".join(f"data-{k}='{v:.9g}'" for k, v in g.items())
+        text = " vs ".join(f"{k} {v:.4g}" for k, v in sorted(g.items()))
+        if len(g) == 2 and g["integer"] > 0:
+            text += f" (rounding costs {100 * (g['rounded'] / g['integer'] - 1):+.0f} %)"
+        return f" · <span class='nsm-grid-compare' {attrs}>{html.escape(text)}</span>"
 
     def _details_html(self, res: InversionResult) -> str:
         s = self.surrogate
@@ -345,3 +458,39 @@ class InversionApp(traitlets.HasTraits):
                 err = ""
         note = f"bounds: {res.bounds_method} · timings: {timings}{err}"
         return design_table(s, res.x, self.preset_design, note)
+
+
+def rounded_result(res: InversionResult, surrogate: Any) -> InversionResult:
+    r"""The continuous optimum ``res`` rounded onto ``surrogate``'s grid (the paper's Fig. 5).
+
+    The design is moved to the nearest grid point that keeps the design constraints
+    (:func:`nsmlib.design.snap.snap_designs`: a fixed total is restored step by step), then
+    re-simulated.  The continuous problem's dual bound stays a valid bound, since the grid's
+    designs are among the continuous ones, so the gap says how far the rounded design may be
+    from the integer optimum; the status is ``"rounded"``.
+    """
+    from nsmlib.design.snap import snap_designs
+    from nsmlib.design.space import as_design_space
+
+    if res.x is None:
+        return res
+    net = surrogate.network
+    space = as_design_space(net, surrogate.lower, surrogate.upper, **surrogate.design_constraints())
+    x = snap_designs(space, res.x)[0]
+    pred = net.forward(x)
+    target = np.asarray(res.target, dtype=float)
+    obj = float(np.abs(pred - target).sum())
+    return dataclasses.replace(
+        res,
+        status="rounded",
+        x=x,
+        prediction=pred,
+        objective=obj,
+        gap=relative_gap(obj, res.bound),
+        method=f"{res.method}+rounding",
+        milp_objective=res.objective,
+        message=(
+            f"continuous optimum {res.objective:.6g} ({res.status}, gap "
+            f"{100 * res.gap:.2f} %) rounded onto the grid: {obj:.6g}"
+        ),
+    )
