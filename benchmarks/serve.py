@@ -129,12 +129,15 @@ def _settle(served, timeout_s: float = 600.0) -> None:
             return
 
 
-def first_render(apps: list[str], renders: int, work: Path) -> dict:
-    """Median seconds from the request to the status line on screen, per app; kernel RSS."""
+def first_render(apps: list[str], renders: int, work: Path, plain: bool = False) -> dict:
+    """Median seconds from the request to the status line on screen and to the first figure
+    drawn, per app; kernel RSS.  ``plain``: every figure carries plotly's widget code in its
+    state, as before ``nsmlib.plots._widget`` (the comparison, measured in the same run)."""
     from playwright.sync_api import sync_playwright
 
-    served = start_served(work, NSM_IDLE="600", NSM_POOL="1", NSM_PREHEAT_DENY="")
-    out: dict = {"render_s": {}, "rss_mb": [], "uss_mb": []}
+    extra = {"NSM_PLAIN_WIDGETS": "1"} if plain else {}
+    served = start_served(work, NSM_IDLE="600", NSM_POOL="1", NSM_PREHEAT_DENY="", **extra)
+    out: dict = {"render_s": {}, "figure_s": {}, "rss_mb": [], "uss_mb": []}
     pw = sync_playwright().start()
     browser = pw.chromium.launch(
         executable_path=CHROMIUM,
@@ -147,7 +150,7 @@ def first_render(apps: list[str], renders: int, work: Path) -> dict:
     )
     try:
         for app in apps:
-            times = []
+            times, figures = [], []
             for _ in range(renders):
                 deadline = time.monotonic() + 600
                 while not _pools_full(served, apps) and time.monotonic() < deadline:
@@ -160,6 +163,8 @@ def first_render(apps: list[str], renders: int, work: Path) -> dict:
                 page.goto(f"{served.url}/voila/render/{app}?token={served.token}", timeout=600_000)
                 page.wait_for_selector(".nsm-status", state="visible", timeout=600_000)
                 times.append(time.perf_counter() - t0)
+                page.wait_for_selector(".js-plotly-plot .main-svg", timeout=600_000)
+                figures.append(time.perf_counter() - t0)
                 kid = page.evaluate(
                     "() => JSON.parse(document.getElementById('jupyter-config-data')"
                     ".textContent).kernelId"
@@ -171,8 +176,9 @@ def first_render(apps: list[str], renders: int, work: Path) -> dict:
                     out["uss_mb"].append(uss)
                 served.get(f"/api/kernels/{kid}")
                 ctx.close()
-                print(f"  {app}: first render {times[-1]:.2f} s", flush=True)
+                print(f"  {app}: status {times[-1]:.2f} s, figure {figures[-1]:.2f} s", flush=True)
             out["render_s"][app] = statistics.median(times)
+            out["figure_s"][app] = statistics.median(figures)
     finally:
         browser.close()
         pw.stop()
@@ -239,6 +245,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--slots", type=int, default=len(os.sched_getaffinity(0)))
     ap.add_argument("--skip-render", action="store_true")
     ap.add_argument(
+        "--compare-plain", action="store_true", help="also render with plain FigureWidgets"
+    )
+    ap.add_argument(
         "--out",
         type=Path,
         default=REPO / "benchmarks" / "results" / f"serve-{dt.date.today().isoformat()}.md",
@@ -246,10 +255,13 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="nsm-serve-bench-"))
     started = time.time()
-    render = None
+    render = plain = None
     if not args.skip_render:
         print("first render per app, warm pool:", flush=True)
         render = first_render(args.apps, args.renders, work)
+        if args.compare_plain:
+            print("the same with plain FigureWidgets (the widget code in every figure):")
+            plain = first_render(args.apps, args.renders, work, plain=True)
     levels = []
     for n in args.visitors:
         print(f"{n} visitors for {args.seconds:g} s ...", flush=True)
@@ -268,11 +280,24 @@ def main(argv: list[str] | None = None) -> int:
     ]
     if render is not None:
         lines += [
-            "## First render with a warm pool (request to the status line on screen)",
+            "## First render with a warm pool (seconds from the request)",
             "",
-            "| app | seconds |",
-            "|---|---:|",
-            *[f"| {a} | {s:.2f} |" for a, s in render["render_s"].items()],
+            "A fresh browser context per visit (nothing cached); *status*: the app's status"
+            " line on screen (the controls work), *figure*: its first plotly figure drawn."
+            + (
+                " *Plain*: the same server with every figure carrying plotly's widget code in"
+                " its state (`NSM_PLAIN_WIDGETS=1`, as before), measured in the same run."
+                if plain
+                else ""
+            ),
+            "",
+            "| app | status | figure |" + (" plain: status | plain: figure |" if plain else ""),
+            "|---|---:|---:|" + ("---:|---:|" if plain else ""),
+            *[
+                f"| {a} | {s:.2f} | {render['figure_s'][a]:.2f} |"
+                + (f" {plain['render_s'][a]:.2f} | {plain['figure_s'][a]:.2f} |" if plain else "")
+                for a, s in render["render_s"].items()
+            ],
             "",
             "Kernel of a visitor (a rendered app): RSS median "
             f"{statistics.median(render['rss_mb']):.0f} MiB (max {max(render['rss_mb']):.0f}),"

@@ -111,8 +111,7 @@ class BoundsView:
         if not self.tried or self._network is None or not self._network.hidden_sizes:
             self.box.children = ()
             return
-        import plotly.graph_objects as go
-
+        from nsmlib.plots._widget import figure_widget
         from nsmlib.plots.bounds import stability_by_layer
 
         fig = stability_by_layer(
@@ -120,7 +119,7 @@ class BoundsView:
         )
         fig.update_layout(width=CHART_WIDTH, margin={"t": 40, "b": 40})
         if self.chart is None:
-            self.chart = go.FigureWidget(fig)
+            self.chart = figure_widget(fig)
         else:
             with self.chart.batch_update():
                 for old, new in zip(self.chart.data, fig.data, strict=True):

@@ -29,6 +29,7 @@ from nsmlib.apps._settings import (
 )
 from nsmlib.plots import hybrid as hp
 from nsmlib.plots import results as rp
+from nsmlib.plots._widget import figure_widget
 from nsmlib.result import InversionResult, TracePoint
 
 
@@ -139,9 +140,7 @@ class FigureWatchdog:
         self.rebuilds += 1
         old = self.figure
         old.unobserve(self.on_ack, names="_js2py_traceDeltas")
-        import plotly.graph_objects as go
-
-        self._install(go.FigureWidget(data=list(old.data), layout=old.layout))
+        self._install(figure_widget(data=list(old.data), layout=old.layout))
         old.close()
         return True
 

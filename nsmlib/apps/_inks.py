@@ -114,6 +114,8 @@ def selection_figure() -> Any:
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
+    from nsmlib.plots._widget import figure_widget
+
     fig = make_subplots(
         rows=1,
         cols=3,
@@ -156,4 +158,4 @@ def selection_figure() -> Any:
     fig.update_yaxes(title_text="L1 objective", row=1, col=2)
     fig.update_xaxes(title_text="wavelength (nm)", row=1, col=3)
     fig.update_yaxes(title_text="reflectance", row=1, col=3)
-    return go.FigureWidget(fig)
+    return figure_widget(fig)

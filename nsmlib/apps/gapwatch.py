@@ -45,6 +45,7 @@ import traitlets
 
 from nsmlib import problem as problem_module
 from nsmlib import surrogates
+from nsmlib.apps._export import ExportBar
 from nsmlib.apps._figure import AppBox, Dashboard
 from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
@@ -183,6 +184,7 @@ class GapWatchApp(traitlets.HasTraits):
         c.lock(self.runs.clear_button)
         self.details = w.HTML(layout=w.Layout(margin="0 0 0 8px"))
         self.details.add_class("nsm-details")
+        self.export = ExportBar(self._export_context)
         self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
         self.description = p.description
         self.start_button, self.stop_button, self.reset_button = c.buttons
@@ -196,6 +198,7 @@ class GapWatchApp(traitlets.HasTraits):
                 self.dashboard.watch.box,
                 self.runs.box,
                 self.details,
+                self.export.row,
             ],
             self.dashboard.watch,
             "nsm-gapwatch-app",
@@ -250,6 +253,7 @@ class GapWatchApp(traitlets.HasTraits):
         self.result = None
         self.dashboard.reset(p.surrogate, p.output_axis, self._target, p.preset_design)
         self.details.value = ""
+        self.export.refresh()
         self._render_status()
 
     @traitlets.validate("mode")
@@ -297,6 +301,7 @@ class GapWatchApp(traitlets.HasTraits):
         self.dashboard.clear_prediction()
         self.dashboard.draw_design(s, None, self.preset_design)
         self.details.value = ""
+        self.export.refresh()
         self.runner.start(solve)
         return self.runner.wait() if blocking else None
 
@@ -351,7 +356,15 @@ class GapWatchApp(traitlets.HasTraits):
         self.dashboard.show(res, self.surrogate, self.picker.output_axis, self.preset_design)
         self.details.value = self._details_html(res)
         self.result, self.state = res, "done"
+        self.export.refresh()
         self._render_status()
+
+    def _export_context(self) -> dict[str, Any] | None:
+        res = self.result
+        if res is None or res.target is None:
+            return None
+        title = f"{self.surrogate.name}: {MODES[self._run['mode']][0]}"
+        return {"result": res, "target": res.target, "surrogate": self.surrogate, "title": title}
 
     def _render_status(self, error: BaseException | None = None) -> None:
         """The status line (of the ``error`` that just happened, where one is given)."""

@@ -81,6 +81,7 @@ from nsmlib.apps._robust_view import (
 from nsmlib.apps._runner import BackgroundRun, RunControls, state_html
 from nsmlib.apps._settings import Part, _fmt, _row
 from nsmlib.plots import robustness as rb
+from nsmlib.plots._widget import figure_widget
 
 __all__ = [
     "DEFAULT_SURROGATES",
@@ -442,7 +443,7 @@ class RobustDesignsApp(traitlets.HasTraits):
     def _bubble_figure(self) -> go.FigureWidget:
         eps = self._run.get("eps") or 1.0
         fig = rb.robust_bubbles([], eps, width=FIG_WIDTH, height=FIG_HEIGHT)
-        return go.FigureWidget(fig)
+        return figure_widget(fig)
 
     def _redraw(self, force: bool = False) -> list[dict]:
         """The bubble plot of the current rows (when they changed); returns the rows."""

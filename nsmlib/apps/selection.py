@@ -31,6 +31,7 @@ import ipywidgets as w
 import numpy as np
 
 from nsmlib import surrogates
+from nsmlib.apps._export import ExportBar
 from nsmlib.apps._figure import AppBox, FigureWatchdog
 from nsmlib.apps._inks import (
     MAX_SIDE,
@@ -171,6 +172,7 @@ class SelectionApp:
         self.clear_button.on_click(lambda _b: self.clear_targets())
         self.upload.observe(self._on_upload, names="value")
 
+        self.export = ExportBar(self._export_context)
         self.widget = AppBox(
             [
                 w.HBox([self.library_picker, self.d_slider, self.seed_box], layout=_row()),
@@ -185,6 +187,7 @@ class SelectionApp:
                 w.HTML("<b>chosen inks</b>"),
                 self.swatches,
                 self.reproduction,
+                self.export.row,
             ],
             self.watch,
             "nsm-selection-app",
@@ -348,6 +351,14 @@ class SelectionApp:
         self.result = res
         self._draw_gap(res.trace, until=res.seconds)
         self._draw_result(res)
+        self.export.refresh()
+
+    def _export_context(self) -> dict[str, Any] | None:
+        if self.result is None:
+            return None
+        tg, D = self._solve_args
+        title = f"{self.surrogate.name}: at most {D} inks for {len(tg)} targets"
+        return {"result": self.result, "target": tg, "surrogate": self.surrogate, "title": title}
 
     # -- rendering ------------------------------------------------------------------------------
     def _error(self, text: str) -> None:
@@ -360,6 +371,7 @@ class SelectionApp:
 
     def _clear_result(self) -> None:
         self.result, self.error = None, None
+        self.export.refresh()
         self.swatches.value = "<i>solve to choose inks</i>"
         self.reproduction.value = ""
         self._draw_gap([])

@@ -97,7 +97,9 @@ def new_figure(*, widget: bool = False, **layout: Any) -> go.Figure:
     **layout
         Layout properties; ``None`` values are skipped.
     """
-    return styled(go.FigureWidget() if widget else go.Figure(), **layout)
+    from nsmlib.plots._widget import figure_widget
+
+    return styled(figure_widget() if widget else go.Figure(), **layout)
 
 
 def time_axes(yaxis_title: str = OBJECTIVE_TITLE, log_y: bool = False) -> dict[str, Any]:

@@ -16,6 +16,7 @@ import plotly.graph_objects as go
 
 from nsmlib.errors import DimensionError
 from nsmlib.plots._style import TEMPLATE, trace_points
+from nsmlib.plots._widget import figure_widget
 from nsmlib.plots.gap import gap_trace
 
 STATUS_COLOURS = {
@@ -400,7 +401,7 @@ def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 90
         subplot_titles=("search tree", "incumbent and bound", "boxes"),
     )
     if widget:
-        fig = go.FigureWidget(fig)
+        fig = figure_widget(fig)
     tree_traces = [
         go.Scatter(name="edges", x=[], y=[], mode="lines", hoverinfo="skip",
                    line={"color": "#bbbbbb", "width": 1}, showlegend=False),

@@ -40,6 +40,7 @@ from nsmlib.plots._style import (
     heading,
     new_figure,
 )
+from nsmlib.plots._widget import figure_widget
 from nsmlib.plots.design import (
     BOX,
     DESIGN,
@@ -312,7 +313,7 @@ def inversion_dashboard(
         horizontal_spacing=0.09,
         vertical_spacing=0.16,
         row_heights=[0.56, 0.44],
-        figure=go.FigureWidget() if widget else None,
+        figure=figure_widget() if widget else None,
     )
     legends = {"target": "legend", "gap": "legend2", "design": "legend3"}
     for tr in _target_traces(t, p, as_vector(simulated), xs):

@@ -12,6 +12,8 @@ The voila configuration file ``serve/voila.py`` of the repository calls :func:`c
 ``NSM_CULL_INTERVAL``  seconds between two looks of the culler (default: IDLE / 10, 5 to 60)
 ``NSM_CULL_CONNECTED``  ``1``: cull idle kernels even while a tab is connected (default: no)
 ``NSM_PREHEAT_DENY``  a regex of the notebooks (full path) that get no preheated kernel
+``NSM_PLAIN_WIDGETS``  ``1``: figures carry plotly's widget code in their state (the way
+                   before :func:`install_plotly_widget_route`; for comparisons)
 
 The kernels inherit the environment: :mod:`nsmlib.apps._limits` reads ``NSM_SERVED``,
 ``NSM_MAX_SOLVE``, ``NSM_SOLVE_SLOTS`` and ``NSM_QUEUE_DIR`` there.
@@ -114,6 +116,60 @@ def install_websocket_guard() -> None:
 
 
 # ------------------------------------------------------------------------------------------
+# plotly's widget code, served as a file
+# ------------------------------------------------------------------------------------------
+
+#: where the server offers plotly's widget code (from the server root); the kernels learn it
+#: from ``NSM_PLOTLY_WIDGET`` (:mod:`nsmlib.plots._widget`)
+PLOTLY_WIDGET_PATH = "nsm/static/widgetbundle.js"
+#: JupyterLab extensions the pages do not load
+EXTENSION_DENYLIST = ["jupyterlab-plotly"]
+#: seconds a browser may keep it (the URL carries plotly's version)
+PLOTLY_WIDGET_CACHE_S = 7 * 24 * 3600
+
+
+def plotly_widget_file() -> str:
+    """The path of plotly's widget bundle (``package_data/widgetbundle.js``)."""
+    import plotly
+
+    return os.path.join(os.path.dirname(plotly.__file__), "package_data", "widgetbundle.js")
+
+
+def install_plotly_widget_route() -> None:
+    """Serve plotly's widget bundle at :data:`PLOTLY_WIDGET_PATH`, that file only; idempotent.
+
+    Without it every ``FigureWidget`` of every page carries the 5 MB bundle in its widget
+    state, sent over the kernel websocket and parsed from JSON before the page shows; with it
+    the page imports the file once and the browser caches it (measured in
+    ``benchmarks/results/serve-*.md``).
+    """
+    from jupyter_server.utils import url_path_join
+    from tornado import web
+    from voila.app import Voila
+
+    if getattr(Voila, "_nsm_widget_route", False):
+        return
+    folder, name = os.path.split(plotly_widget_file())
+
+    class PlotlyWidgetHandler(web.StaticFileHandler):
+        def get_cache_time(self, path, modified, mime_type):  # noqa: ANN001, ANN201
+            return PLOTLY_WIDGET_CACHE_S
+
+        def set_extra_headers(self, path):  # noqa: ANN001, ANN201
+            self.set_header("Content-Type", "text/javascript; charset=utf-8")
+
+    plain_handlers = Voila.init_handlers
+
+    def init_handlers(self):  # noqa: ANN001, ANN202
+        route = url_path_join(self.server_url, PLOTLY_WIDGET_PATH.replace(name, f"({name})"))
+        mine = (route.replace(".js)", r"\.js)"), PlotlyWidgetHandler, {"path": folder})
+        return [mine, *plain_handlers(self)]
+
+    Voila.init_handlers = init_handlers
+    Voila._nsm_widget_route = True
+
+
+# ------------------------------------------------------------------------------------------
 # the kernel manager
 # ------------------------------------------------------------------------------------------
 
@@ -201,6 +257,14 @@ def configure(c: Any, env: MutableMapping[str, str] | None = None, n_apps: int =
     env = os.environ if env is None else env
     install_websocket_guard()
     c.Voila.open_browser = False
+    if env.get("NSM_PLAIN_WIDGETS", "") != "1":
+        install_plotly_widget_route()
+        env["NSM_PLOTLY_WIDGET"] = PLOTLY_WIDGET_PATH  # the kernels' figures import it
+        # plotly's mime renderer (4.8 MB of script every page would load): the apps draw
+        # only FigureWidgets, whose code comes from PLOTLY_WIDGET_PATH
+        c.VoilaConfiguration.extension_denylist = list(EXTENSION_DENYLIST)
+    else:
+        env.pop("NSM_PLOTLY_WIDGET", None)
     if env.get("NSM_SERVED", "") != "1":
         c.Voila.ip = "127.0.0.1"
         env.pop("NSM_TOKEN", None)

@@ -103,6 +103,12 @@ def test_two_runs_on_one_target_are_overlaid_then_cleared(open_app, page, page_e
     text = page.locator(".nsm-runs").first.inner_text()
     assert "MILP alone" in text and "hybrid (MILP + neural adjoint)" in text, text
     app_page.screenshot("NSM_APP3_RUNS_SCREENSHOT", 1500)
+    # the last run, shared as a standalone report
+    page.locator(".nsm-export-html").first.click()
+    with page.expect_download(timeout=30_000) as info:
+        page.locator(".nsm-export-links a[data-file$='-report.html']").first.click()
+    report = open(info.value.path(), encoding="utf-8").read()
+    assert "hybrid (MILP + neural adjoint)" in report and "certified" in report
 
     page.locator(".nsm-clear-runs").first.click()
     page.wait_for_function(

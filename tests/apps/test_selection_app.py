@@ -6,6 +6,7 @@ A screenshot of the solved app is written to ``$NSM_APP2_SCREENSHOT`` (default `
 from __future__ import annotations
 
 import io
+import json
 import math
 import re
 
@@ -47,6 +48,13 @@ def test_random_targets_solve_swatches(open_app, page, page_errors, app_page):
     # (a FigureWidget whose browser model stopped applying edits is rebuilt after a few s)
     app_page.wait_traces("t => t.targets.x.length === 3 && t.reproduction.x.length === 96", 30_000)
     app_page.screenshot("NSM_APP2_SCREENSHOT", 1250)
+    # the result exported as JSON: the chosen inks and one prediction per target
+    page.locator(".nsm-export-json").first.click()
+    with page.expect_download(timeout=30_000) as info:
+        page.locator(".nsm-export-links a[data-file$='.json']").first.click()
+    doc = json.loads(open(info.value.path(), encoding="utf-8").read())
+    assert doc["status"] == "optimal" and len(doc["target"]) == 3
+    assert 1 <= len(doc["selected"]) <= 2 and len(doc["prediction"]) == 3
     assert not [e for e in page_errors if "pageerror" in e], page_errors
 
 

@@ -213,6 +213,35 @@ def test_no_sources_under_files(served):
         assert served.get(f"/voila/files/{path}")[0] in (403, 404), path
 
 
+def test_plotly_widget_code_is_served_once_as_a_file(served):
+    """The figures import plotly's widget code from the server instead of carrying it."""
+    import plotly
+
+    from nsmlib.serve import PLOTLY_WIDGET_PATH, plotly_widget_file
+
+    status, body = served.get(f"/{PLOTLY_WIDGET_PATH}?v={plotly.__version__}", token=False)
+    assert status == 200 and body == open(plotly_widget_file(), "rb").read()
+    # that file only: not plotly's other package data
+    for other in ("plotly.min.js", "../package_data/plotly.min.js", "templates/plotly.json"):
+        assert served.get(f"/nsm/static/{other}", token=False)[0] == 404, other
+
+
+def test_served_figures_carry_a_small_module(monkeypatch):
+    import plotly.graph_objects as go
+
+    from nsmlib.plots import _widget
+
+    monkeypatch.delenv(_widget.ENV, raising=False)
+    plain = _widget.figure_widget()
+    esm = plain.get_state(["_esm"])["_esm"]
+    assert type(plain).__name__ == "FigureWidget" and len(esm) > 1_000_000  # the whole bundle
+    monkeypatch.setenv(_widget.ENV, "nsm/static/widgetbundle.js")
+    fig = _widget.figure_widget(go.Figure(go.Scatter(x=[1, 2], y=[3, 4])))
+    esm = fig.get_state(["_esm"])["_esm"]
+    assert isinstance(fig, go.FigureWidget) and len(esm) < 1_000
+    assert "nsm/static/widgetbundle.js?v=" in esm and list(fig.data[0].y) == [3, 4]
+
+
 # ------------------------------------------------------------------------------------------
 # the configuration, without a server
 # ------------------------------------------------------------------------------------------
