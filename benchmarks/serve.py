@@ -305,20 +305,24 @@ def main(argv: list[str] | None = None) -> int:
             f"{statistics.median(render['uss_mb']):.0f} MiB.",
             "",
         ]
-    lines += [
-        f"## Solves per minute (App 1 default case, own seeds, {args.slots} slots,"
-        f" one thread each, {args.seconds:g} s per level)",
-        "",
-        "| visitors | certified solves / min | median wait: queue + model (s) | median solve (s) |"
-        " visitor RSS (MiB) |",
-        "|---:|---:|---:|---:|---:|",
-        *[
-            f"| {r['visitors']} | {r['solves_per_min']:.1f} | {r['median_wait_s']:.2f} |"
-            f" {r['median_solve_s']:.2f} | {r['visitor_rss_mb']:.0f} |"
-            for r in levels
-        ],
-        "",
-    ]
+    lines += (
+        []
+        if not levels
+        else [
+            f"## Solves per minute (App 1 default case, own seeds, {args.slots} slots,"
+            f" one thread each, {args.seconds:g} s per level)",
+            "",
+            "| visitors | certified solves / min | median wait: queue + model (s) |"
+            " median solve (s) | visitor RSS (MiB) |",
+            "|---:|---:|---:|---:|---:|",
+            *[
+                f"| {r['visitors']} | {r['solves_per_min']:.1f} | {r['median_wait_s']:.2f} |"
+                f" {r['median_solve_s']:.2f} | {r['visitor_rss_mb']:.0f} |"
+                for r in levels
+            ],
+            "",
+        ]
+    )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines))
     print(f"wrote {args.out}")

@@ -7,26 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from nsmlib import invert, surrogates
+from nsmlib import invert
 from nsmlib.report import result_csv, result_json
 
 SOLVE = {"time_limit": 20, "threads": 1}
-
-
-@pytest.fixture(scope="module")
-def peaks():
-    return surrogates.load("demo-peaks-2")
-
-
-@pytest.fixture(scope="module")
-def solved(peaks):
-    """An optimal result: the target is the network's output at a seeded random design."""
-    s = peaks
-    x0 = s.lower + np.random.default_rng(7).random(2) * (s.upper - s.lower)
-    t = s.network.forward(x0)
-    res = invert(s.network, t, s.lower, s.upper, **SOLVE)
-    assert res.status == "optimal"
-    return res, t
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ from html.parser import HTMLParser
 import numpy as np
 import pytest
 
-from nsmlib import invert, surrogates
+from nsmlib import invert
 from nsmlib.errors import InputError
 from nsmlib.report import check_report_path, html_report, write_report
 
@@ -45,21 +45,6 @@ def _parse(page):
     p.close()
     assert not p.problems and not p.stack, (p.problems, p.stack)
     return p
-
-
-@pytest.fixture(scope="module")
-def peaks():
-    return surrogates.load("demo-peaks-2")
-
-
-@pytest.fixture(scope="module")
-def solved(peaks):
-    s = peaks
-    x0 = s.lower + np.random.default_rng(11).random(2) * (s.upper - s.lower)
-    t = s.network.forward(x0)
-    res = invert(s.network, t, s.lower, s.upper, **SOLVE)
-    assert res.status == "optimal" and res.trace
-    return res, t
 
 
 @pytest.fixture(scope="module")
