@@ -49,7 +49,8 @@ class ExportBar:
     context
         ``context()`` -> ``None`` before a result, else a dict with ``result``, ``target``,
         ``surrogate`` (a :class:`~nsmlib.surrogates.Surrogate`) and optionally ``title`` and
-        ``notes`` (for the report).
+        ``notes`` (for the report); or, for App 5, ``search`` (a
+        :class:`~nsmlib.apps._robust_search.RobustSearch`) and ``surrogate``.
     """
 
     def __init__(self, context: Callable[[], dict[str, Any] | None]) -> None:
@@ -85,6 +86,8 @@ class ExportBar:
         ctx = self.context()
         if ctx is None:
             return {}
+        if "search" in ctx:
+            return _search_files(key, ctx)
         res, target, s = ctx["result"], ctx["target"], ctx["surrogate"]
         names, axis = list(s.input_names), list(map(float, s.output_axis))
         stem = safe_stem(s.name)
@@ -124,3 +127,21 @@ class ExportBar:
         mime = KINDS[key][1]
         self.links.value = " ".join(data_link(n, t, mime) for n, t in files.items())
         return files
+
+
+def _search_files(key: str, ctx: dict[str, Any]) -> dict[str, str]:
+    """The files of export ``key`` of a robust-design search (:mod:`nsmlib.report.robust`)."""
+    from nsmlib import report
+
+    search, s = ctx["search"], ctx["surrogate"]
+    names, stem = list(s.input_names), safe_stem(s.name)
+    if key == "json":
+        return {f"{stem}-robust.json": report.robust_json(search, input_names=names,
+                                                          surrogate=s.name)}  # fmt: skip
+    if key == "csv":
+        return {f"{stem}-robust.csv": report.robust_csv(search, input_names=names)}
+    if key == "html":
+        title = ctx.get("title") or f"{s.name}: robust designs (eps {search.eps:g})"
+        text = report.robust_report(search, title=title, input_names=names, surrogate=s.name)
+        return {f"{stem}-robust-report.html": text}
+    raise ValueError(f"unknown export {key!r}; one of {list(KINDS)}")

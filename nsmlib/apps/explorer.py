@@ -40,6 +40,7 @@ import numpy as np
 import traitlets
 
 from nsmlib import surrogates
+from nsmlib.apps._export import ExportBar
 from nsmlib.apps._figure import AppBox
 from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
@@ -186,6 +187,7 @@ class BranchingExplorerApp(traitlets.HasTraits):
         self.run_button, self.stop_button, self.reset_button = c.buttons
         self.time_limit_slider, self.status = c.time_limit_slider, c.status
         steps = [self.play, self.prev_button, self.step_slider, self.next_button, self.node_box]
+        self.export = ExportBar(self._export_context)
         self.widget = AppBox(
             [
                 *p.rows(hint=False),
@@ -194,6 +196,7 @@ class BranchingExplorerApp(traitlets.HasTraits):
                 w.HBox([*steps, self.step_label], layout=_row()),
                 self.view.watch.box,
                 self.info,
+                self.export.row,
             ],
             self.view.watch,
             "nsm-explorer-app",
@@ -397,7 +400,15 @@ class BranchingExplorerApp(traitlets.HasTraits):
         self._set_step_controls()
         self.info.value = ""
         self.step_label.value = ""
+        self.export.refresh()
         self._render_status()
+
+    def _export_context(self) -> dict[str, Any] | None:
+        res = self.result
+        if res is None or res.target is None:
+            return None
+        title = f"{self.surrogate.name}: branch-and-bound, {res.nodes} nodes"
+        return {"result": res, "target": res.target, "surrogate": self.surrogate, "title": title}
 
     def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
         self.view.progress(trace, until=elapsed)
@@ -417,6 +428,7 @@ class BranchingExplorerApp(traitlets.HasTraits):
     def _finish(self, res: InversionResult) -> None:
         self.view.progress(res.trace, until=res.seconds)
         self.result, self.tree, self.state = res, res.tree, "done"
+        self.export.refresh()
         if self.tree is not None and len(self.tree):
             self._pos = bp.tree_layout(self.tree, MAX_TREE_NODES)
             self._steps = bp.tree_steps(self.tree, MAX_TREE_NODES)

@@ -52,6 +52,7 @@ import plotly.graph_objects as go
 import traitlets
 
 from nsmlib import surrogates
+from nsmlib.apps._export import ExportBar
 from nsmlib.apps._figure import FigureWatchdog
 from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import SurrogatePicker
@@ -235,6 +236,7 @@ class RobustDesignsApp(traitlets.HasTraits):
         figures = w.HBox(
             [self.bubbles.box, self.spectra.box], layout=w.Layout(flex_flow="row wrap")
         )
+        self.export = ExportBar(self._export_context)
         self.widget = _Box(
             [
                 *p.rows(),
@@ -244,6 +246,7 @@ class RobustDesignsApp(traitlets.HasTraits):
                 c.status,
                 figures,
                 self.details,
+                self.export.row,
             ],
             [self.bubbles, self.spectra],
             "nsm-robust-app",
@@ -395,6 +398,7 @@ class RobustDesignsApp(traitlets.HasTraits):
         live, pool = Live(), self._pool
         self._live, self._drawn, self._run = live, -1, opts
         self.result, self.error, self.state = None, None, "running"
+        self.export.refresh()
         if self.selected != -1:
             self.selected = -1  # draws the empty plot through _on_selected
         else:
@@ -475,6 +479,7 @@ class RobustDesignsApp(traitlets.HasTraits):
         """Forget the shown search (a new target or surrogate)."""
         self._live, self._drawn, self._run = Live(), -1, {}
         self.result = None
+        self.export.refresh()
         if self.selected != -1:
             self.selected = -1  # draws through _on_selected
         else:
@@ -528,8 +533,13 @@ class RobustDesignsApp(traitlets.HasTraits):
             f" · <span style='color:#666'>{stage}</span>"
         )
 
+    def _export_context(self) -> dict[str, Any] | None:
+        res = self.result
+        return None if res is None else {"search": res, "surrogate": self.surrogate}
+
     def _finish(self, res: RobustSearch) -> None:
         self.result, self.state = res, "done"
+        self.export.refresh()
         best = res.most_robust()
         if self.selected < 0 and res.rows:
             self.select(best["index"] if best is not None else 0)

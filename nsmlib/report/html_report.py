@@ -315,6 +315,11 @@ def html_report(
             _prediction_table(c),
             "</details>",
         ]
+    return page(heading, parts)
+
+
+def page(heading: str, parts: Sequence[str]) -> str:
+    """The standalone page around ``parts`` (HTML already escaped), with a dated footer."""
     stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
     footer = f"<footer>Generated {escape(stamp)} by nsmlib {escape(version())}.</footer>"
     body = "\n".join(parts)

@@ -95,4 +95,10 @@ def test_run_step_and_click_a_node(open_app, page, page_errors, app_page):
     assert info.count("[0, 1]") == 2, info  # the root box of demo-peaks-2 is [0, 1]^2
 
     app_page.screenshot("NSM_APP4_SCREENSHOT", 1500)
+    # the search's result as CSV: the incumbent and bound over time
+    page.locator(".nsm-export-csv").first.click()
+    with page.expect_download(timeout=30_000) as info:
+        page.locator(".nsm-export-links a[data-file$='-trace.csv']").first.click()
+    lines = open(info.value.path(), encoding="utf-8").read().splitlines()
+    assert lines[0].startswith("time") and len(lines) >= 2, lines[:3]
     assert not page_errors, page_errors

@@ -10,6 +10,7 @@ to ``$NSM_APP5_SCREENSHOT`` (default ``/tmp/app5.png``).
 
 from __future__ import annotations
 
+import json
 import math
 
 from nsmlib import surrogates
@@ -129,5 +130,14 @@ def test_search_fills_the_bubbles_live_and_a_click_selects(open_app, page, page_
     place = traces[name]["x"][point]
     app_page.wait_traces(f"t => t.selected.x.length === 1 && t.selected.x[0] === {place}")
     app_page.wait_buttons_idle(".nsm-search")
+    # every candidate exported, with its certified bound
+    page.locator(".nsm-export-json").first.click()
+    with page.expect_download(timeout=30_000) as info:
+        page.locator(".nsm-export-links a[data-file$='-robust.json']").first.click()
+    doc = json.loads(open(info.value.path(), encoding="utf-8").read())
+    assert len(doc["candidates"]) == m and doc["eps"] > 0
+    assert sum(c["status"] == "optimal" for c in doc["candidates"]) == int(
+        counts.get_attribute("data-certified")
+    )
     app_page.screenshot("NSM_APP5_SCREENSHOT", 1500)
     assert not page_errors, page_errors

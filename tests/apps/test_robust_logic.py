@@ -128,6 +128,27 @@ def test_selecting_fills_the_table_and_the_spectra(app, searched):
         app.select(99)
 
 
+def test_exports_hold_every_candidate(app, searched):
+    import csv
+    import io
+    import json
+
+    names = app.surrogate.input_names
+    doc = json.loads(next(iter(app.export.files("json").values())))
+    assert doc["status"] == searched.status and doc["eps"] == searched.eps
+    assert len(doc["candidates"]) == len(searched.rows)
+    for got, row in zip(doc["candidates"], searched.rows, strict=True):
+        assert got["index"] == row["index"] and got["status"] == row["status"]
+        assert got["bound"] == pytest.approx(row["bound"]) and list(got["design"]) == names
+        assert list(got["design"].values()) == pytest.approx(list(row["design"]))
+    table = list(csv.reader(io.StringIO(next(iter(app.export.files("csv").values())))))
+    assert table[0][:3] == ["index", "objective", "worst"] and table[0][-len(names) :] == names
+    assert [int(r[0]) for r in table[1:]] == [r["index"] for r in searched.rows]
+    page = next(iter(app.export.files("html").values()))
+    assert page.count("<h2>") >= 3 and "Fig. 7" in page and f"{searched.eps:g}" in page
+    assert app.export.make("html") and "robust-report.html" in app.export.links.value
+
+
 def test_stop_keeps_what_was_certified(app, searched):
     app.method, app.count, app.time_limit = "milp", 6, 5
     try:
