@@ -1,8 +1,9 @@
 """The paper's reported figures beside ours: one row per experiment of Ansari, Seidel, Babaei,
 "Mixed Integer Neural Inverse Design", ACM TOG 2022.
 
-Only numbers stated in the project's issue are written down (Gurobi, up to 30 cores); the other
-experiments say "see paper" rather than invent figures.  "Ours" is filled from the suite's rows
+Only numbers the paper states are written down (Gurobi, up to 30 cores; its bound
+precomputation on a 256-core cluster); where a figure has no number we could check, the row
+says "see paper" rather than invent one.  "Ours" is filled from the suite's rows
 where a problem of the same architecture ran: the median whole-pipeline wall time per target, how
 many targets were certified, and the median final gap, per peer.
 """
@@ -39,7 +40,7 @@ EXPERIMENTS = (
         ("gray",),
     ),
     Experiment(
-        "Scalability, 8 inks (gray ramp)",
+        "Hybrid (section 4.4), 8 inks (gray ramp)",
         "8 -> [150]*4 -> 31",
         "Gurobi, 8 threads: final gaps 6-88 % after 2,000-4,700 s",
         ("spectral-8ink",),
@@ -48,28 +49,44 @@ EXPERIMENTS = (
     Experiment(
         "Scalability: depth and width",
         "8 -> [50]*6..12 -> 31; 8 -> [100..400] -> 31",
-        "see paper",
+        "Fig. 8: time to certify and unstable ReLUs grow with depth and width; section 5: "
+        "the 12 x 50 net in under a minute",
         tuple(
             [f"scaling-depth-{d}" for d in (6, 8, 10, 12)]
             + [f"scaling-width-{w}" for w in (100, 200, 300, 400)]
         ),
     ),
-    Experiment("Material selection", "44 inks, choose D", "see paper", ()),
     Experiment(
-        "Integer photonics (10 nm shells)",
+        "Gradient baselines (Fig. 2)",
+        "-",
+        "neural adjoint 62 s and 99 s; tandem under 1 s (both uncertified)",
+        (),
+    ),
+    Experiment(
+        "Material selection (the painting, section 4.2)",
+        "44 inks, choose D",
+        "4,998 s (Gurobi)",
+        (),
+    ),
+    Experiment(
+        "Integer photonics (10 nm shells, Fig. 5)",
         "4 -> 100 -> 100 -> 201 (authors' net); 4 -> [100, 50, 100] -> 201 (ours)",
-        "see paper",
+        "mean error 19.47 (integer optimum) vs 30.30 (continuous optimum rounded)",
         ("paper:photonic_net_smallertst", "photonics-4shell"),
         ("reachable", "unreachable"),
     ),
     Experiment(
-        "Contoning (integer layers summing to 30)",
+        "Contoning (integer layers summing to 30, Fig. 5)",
         "11 -> [50]*3 -> 31",
-        "see paper",
+        "mean error 1.14 (integer optimum) vs 1.72 (continuous optimum rounded)",
         ("contoning-11ink",),
     ),
-    Experiment("Hybrid (MILP + gradient)", "-", "see paper", ()),
-    Experiment("Robustness (worst case within eps)", "-", "see paper", ()),
+    Experiment(
+        "Robustness (worst case within eps, Fig. 7)",
+        "metasurface: 8 -> 4 x 500 + BN -> 3 ConvTranspose + Conv -> 300",
+        "about 64 s per design (Gurobi), after 3.64 h of bound precomputation on 256 cores",
+        (),
+    ),
 )
 
 
@@ -102,7 +119,7 @@ def summarise(rows: list[dict], problems: tuple[str, ...], kinds: tuple[str, ...
 def paper_table(rows: list[dict], peers: list[str]) -> list[str]:
     """Markdown lines: the paper's figures beside ours."""
     lines = [
-        "| experiment | network | paper (Gurobi) | our problems | "
+        "| experiment | network | the paper (Gurobi for exact solves) | our problems | "
         + " | ".join(f"{p}: median wall / certified / median gap" for p in peers)
         + " |",
         "|" + "---|" * (4 + len(peers)),

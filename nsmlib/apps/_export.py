@@ -41,6 +41,14 @@ def safe_stem(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", str(name)).strip("_")[:60] or "result"
 
 
+def result_context(result: Any, surrogate: Any, title: str) -> dict[str, Any] | None:
+    """What :class:`ExportBar` exports of a finished ``result`` (``None`` before one): the
+    result, its own target, the surrogate and the report's ``title``."""
+    if result is None or result.target is None:
+        return None
+    return {"result": result, "target": result.target, "surrogate": surrogate, "title": title}
+
+
 class ExportBar:
     """Buttons JSON / CSV / HTML report and the links they make.
 

@@ -40,7 +40,7 @@ import numpy as np
 import traitlets
 
 from nsmlib import surrogates
-from nsmlib.apps._export import ExportBar
+from nsmlib.apps._export import ExportBar, result_context
 from nsmlib.apps._figure import AppBox
 from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
@@ -404,11 +404,9 @@ class BranchingExplorerApp(traitlets.HasTraits):
         self._render_status()
 
     def _export_context(self) -> dict[str, Any] | None:
-        res = self.result
-        if res is None or res.target is None:
-            return None
-        title = f"{self.surrogate.name}: branch-and-bound, {res.nodes} nodes"
-        return {"result": res, "target": res.target, "surrogate": self.surrogate, "title": title}
+        nodes = getattr(self.result, "nodes", 0)
+        title = f"{self.surrogate.name}: branch-and-bound, {nodes} nodes"
+        return result_context(self.result, self.surrogate, title)
 
     def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
         self.view.progress(trace, until=elapsed)

@@ -45,7 +45,7 @@ import traitlets
 
 from nsmlib import problem as problem_module
 from nsmlib import surrogates
-from nsmlib.apps._export import ExportBar
+from nsmlib.apps._export import ExportBar, result_context
 from nsmlib.apps._figure import AppBox, Dashboard
 from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
@@ -360,11 +360,8 @@ class GapWatchApp(traitlets.HasTraits):
         self._render_status()
 
     def _export_context(self) -> dict[str, Any] | None:
-        res = self.result
-        if res is None or res.target is None:
-            return None
         title = f"{self.surrogate.name}: {MODES[self._run['mode']][0]}"
-        return {"result": res, "target": res.target, "surrogate": self.surrogate, "title": title}
+        return result_context(self.result, self.surrogate, title)
 
     def _render_status(self, error: BaseException | None = None) -> None:
         """The status line (of the ``error`` that just happened, where one is given)."""
