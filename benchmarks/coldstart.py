@@ -429,6 +429,14 @@ def machine_line() -> str:
     return line
 
 
+def _shown(path) -> str:
+    """``path`` as the report shows it: relative to the checkout (no machine's paths)."""
+    try:
+        return str(Path(path).resolve().relative_to(HERE.parent)) or "."
+    except ValueError:
+        return Path(str(path)).name
+
+
 def report(args, mline, where, rows, fl, warm_out, imp, lines_v) -> list[str]:
     title = f"# Cold start (issue #15){', ' + args.label if args.label else ''}, "
     argv = ["python", "benchmarks/coldstart.py", *sys.argv[1:]]
@@ -436,9 +444,10 @@ def report(args, mline, where, rows, fl, warm_out, imp, lines_v) -> list[str]:
         title + dt.date.today().isoformat(),
         "",
         f"- machine: {mline}",
-        f"- checkout: `{args.repo}` (nsmlib imported from `{where}`)",
+        f"- checkout: `{_shown(args.repo)}` (nsmlib imported from `{_shown(where)}`)",
         f"- command: `{shlex.join(argv)}`",
-        f"- interpreter `{sys.executable}`; every process with cwd and PYTHONPATH the checkout, "
+        f"- interpreter `{_shown(sys.executable)}`; every process with cwd and PYTHONPATH the "
+        "checkout, "
         "its bytecode cached in a temporary PYTHONPYCACHEPREFIX (as an installed package has "
         "it; PYTHONDONTWRITEBYTECODE dropped); "
         f"wall clock of the whole process; {args.repeats} timed runs after one untimed warm-up "
@@ -569,9 +578,10 @@ def main(argv=None) -> int:
     lines = report(args, mline, where, rows, fl, warm_out, imp, lines_v)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines))
-    raw = {"machine": mline, "repo": str(args.repo), "rows": rows, "floors": fl,
+    raw = {"machine": mline, "repo": _shown(args.repo), "rows": rows, "floors": fl,
            "warm": warm_out, "importtime": imp}  # fmt: skip
-    args.out.with_suffix(".json").write_text(json.dumps(raw, indent=1, default=str) + "\n")
+    text = json.dumps(raw, indent=1, default=str).replace(str(HERE.parent) + "/", "")
+    args.out.with_suffix(".json").write_text(text + "\n")
     print(f"wrote {args.out} and {args.out.with_suffix('.json').name}")
     return 0
 
