@@ -222,3 +222,22 @@ def test_auto_hands_over_at_once_when_the_search_bound_stays_at_zero():
     assert res.timings["bab"] <= STALL_SECONDS + 1.5 < 0.5 * 20
     assert res.status == "optimal"
     assert abs(res.objective - np.abs(net.forward(res.x[None])[0] - t).sum()) < 1e-9
+
+
+def test_auto_keeps_the_search_on_a_deep_net_and_stops_at_the_limit():
+    """On a net of ``DEEP_LAYERS`` hidden layers the search keeps the whole limit; when it has
+    not certified by then, ``auto`` returns its answer instead of starting the MILP's bound
+    tightening and build with no time left (which overran a 15 s limit by 4 s on
+    ``scaling-depth-6``)."""
+    from nsmlib.methods.auto import DEEP_LAYERS
+
+    net, t = _hard_problem()
+    assert len(net.hidden_sizes) >= DEEP_LAYERS
+    limit = 4.0
+    t0 = time.perf_counter()
+    res = invert(net, t, 0, 1, time_limit=limit, threads=1)
+    wall = time.perf_counter() - t0
+    assert res.status == "time_limit" and res.bound > 0, res.message
+    assert res.method == "bab" and "bounds" not in res.timings, (res.method, res.timings)
+    assert wall < limit + 1.5, wall
+    assert abs(res.objective - np.abs(net.forward(res.x[None])[0] - t).sum()) < 1e-9

@@ -64,6 +64,10 @@ that one-layer net an unreachable target kept the search at 0 for 14 s where HiG
 in 0.5 s."""
 
 
+HANDOVER_MIN = 0.1
+"""Seconds the clock must still hold for ``auto`` to hand an uncertified search to the MILP."""
+
+
 def free_inputs(space) -> tuple[int, bool]:
     """Inputs the branch-and-bound splits (not fixed, not eliminated by an equality row:
     :mod:`nsmlib.bab.reduce`) and whether all of them are on grids."""
@@ -125,6 +129,8 @@ def solve_auto(problem, options: SolveOptions, clock: SolveClock | None = None) 
     first = bab_for(problem, options, clock, share * options.time_limit, stall)
     if first.certified or first.x is None or options.stopped or lattice:
         return first
+    if clock.remaining() < HANDOVER_MIN:
+        return first  # the search used the whole limit (a deep net): nothing left to hand over
     return _milp_after_bab(problem, options, clock, first)
 
 

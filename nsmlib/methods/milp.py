@@ -31,8 +31,9 @@ from nsmlib.result import InversionResult, TracePoint, relative_gap
 START_SHARE, START_MAX = 0.1, 2.0
 """The gradient start gets this share of the time limit, at most ``START_MAX`` seconds."""
 BOUNDS_SHARE, BOUNDS_MAX = 0.25, 5.0
-"""LP bound tightening (``auto``, ``lp``) gets this share of the time limit, at most
-``BOUNDS_MAX`` seconds, unless the problem was given a budget."""
+"""LP bound tightening (``auto``, ``lp``) gets this share of the time limit (of the time left,
+when the MILP follows another method), at most ``BOUNDS_MAX`` seconds, unless the problem was
+given a budget."""
 
 
 def uses_pyomo(problem, options: SolveOptions) -> bool:
@@ -137,7 +138,8 @@ def milp_from(problem, options, clock, start, stream=None) -> InversionResult:
     """Bounds, start, build and the HiGHS solve, from ``start`` (``"gradient"``, designs or
     ``None``) and with an adjoint ``stream`` (or ``None``)."""
     if problem.bounds_pending:
-        problem.bounds_budget_default(min(BOUNDS_MAX, BOUNDS_SHARE * options.time_limit))
+        left = min(options.time_limit, max(clock.remaining(), 0.0))
+        problem.bounds_budget_default(min(BOUNDS_MAX, BOUNDS_SHARE * left))
     tb = time.perf_counter()
     bounds = problem.bounds
     clock.timings["bounds"] = time.perf_counter() - tb
