@@ -98,6 +98,16 @@ def csr_arrays(A) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np.ndarray]:
     return dense.shape, indptr, cols, dense[rows, cols]
 
 
+WITH_START = {"mip_heuristic_run_rins": False, "mip_heuristic_run_rens": False}
+"""HiGHS options set when a starting solution is given (``options`` still override them).
+From a start that is already good (nsmlib's gradient start is polished on its linear piece),
+HiGHS's RINS and RENS sub-MIPs at the root spend most of the solve and rarely improve it.
+Measured with one thread and the gradient start, on the benchmark's targets: the authors'
+``photonic_net`` (10 -> [200]*3 -> 201, unreachable) certified in 2.4 s instead of 8-18 s
+(73-86 % of it sub-MIPs), ``scaling-width-100`` gray in 0.6-2.3 s instead of 1.4-5.8 s,
+``spectral-44ink`` in 3.5-16 s instead of 5.7-17 s on five of six targets (one gray target
+went from 11 to 15 s)."""
+
 _STATUS = {
     "kOptimal": "optimal",
     "kTimeLimit": "time_limit",
@@ -146,7 +156,8 @@ def solve_highs(
     mip_gap, abs_gap
         Relative and absolute gap at which HiGHS stops.
     start
-        A full column vector handed to HiGHS as a starting solution.
+        A full column vector handed to HiGHS as a starting solution (with it, the options of
+        :data:`WITH_START` apply).
     on_progress
         Called with a :class:`TracePoint` whenever the incumbent or the bound changes.
     stop
@@ -170,7 +181,7 @@ def solve_highs(
     h.setOptionValue("mip_abs_gap", float(abs_gap))
     h.setOptionValue("mip_feasibility_tolerance", 1e-7)
     _set_threads(h, threads)
-    for key, value in (options or {}).items():
+    for key, value in {**(WITH_START if start is not None else {}), **(options or {})}.items():
         h.setOptionValue(key, value)
     integrality = np.asarray(integrality, dtype=np.int32)
     status = h.passModel(
