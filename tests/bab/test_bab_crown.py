@@ -166,3 +166,47 @@ def test_hand_gradient_of_the_bound_matches_torch_autograd(key, with_rows, with_
     mine = g_alpha + g_beta
     for a, b in zip(mine, grads[1:], strict=True):
         np.testing.assert_allclose(a, b.numpy(), rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("with_rows", [False, True])
+@pytest.mark.parametrize("key", sorted(NETS))
+def test_pairwise_passes_give_the_batched_bounds(key, with_rows, monkeypatch):
+    """One backward pass per (box, neuron) pair that needs it (:data:`PAIR_SHARE`) gives the
+    bounds of the batched passes, with parent bounds, design rows and fixed phases, and the
+    bounds hold on samples."""
+    import nsmlib.bounds.crown as crown_mod
+
+    net = NETS[key]
+    tn = ArrayNet(net)
+    n = net.input_size
+    rng = np.random.default_rng(len(key))
+    lo, up = _boxes(n, 6, seed=31)
+    mid = (lo + up) / 2
+    parent = layer_bounds(tn, lo, up)
+    lo_c, up_c = lo, np.maximum(mid, lo + 1e-3)  # the lower halves: the parents' bounds hold
+    sizes = [layer.out_features for layer in net.layers[:-1]]
+    phases = [rng.choice([-1, 0, 0, 0, 1], (6, m)).astype(np.int8) for m in sizes]
+    rows = ArrayRows(np.ones((1, n)), np.array([-np.inf]), np.array([mid.sum(1).max()]))
+    kw = dict(prior=(parent.lower, parent.upper), output=True, phases=phases)
+    if with_rows:
+        kw["design_rows"] = rows
+    got = {}
+    for share in (0.0, np.inf):  # never pairs, always pairs
+        monkeypatch.setattr(crown_mod, "PAIR_SHARE", share)
+        got[share] = layer_bounds(tn, lo_c, up_c, **kw)
+    a, b = got[0.0], got[np.inf]
+    for k in range(len(a.lower)):
+        np.testing.assert_allclose(a.lower[k], b.lower[k], rtol=0, atol=1e-10)
+        np.testing.assert_allclose(a.upper[k], b.upper[k], rtol=0, atol=1e-10)
+    np.testing.assert_array_equal(a.empty, b.empty)
+    for i in range(len(lo_c)):
+        X = rng.uniform(lo_c[i], up_c[i], (4000, n))
+        pre = net.pre_activations(X)
+        hold = np.ones(len(X), dtype=bool)
+        for k, ph in enumerate(phases):
+            hold &= np.all((ph[i] == 0) | (ph[i] * pre[k] >= 0), axis=1)
+        if with_rows:
+            hold &= X.sum(1) <= rows.up[0]
+        for k, z in enumerate(pre):
+            z = z[hold]
+            assert np.all(z >= b.lower[k][i] - 1e-9) and np.all(z <= b.upper[k][i] + 1e-9)
