@@ -102,11 +102,11 @@ WITH_START = {"mip_heuristic_run_rins": False, "mip_heuristic_run_rens": False}
 """HiGHS options set when a starting solution is given (``options`` still override them).
 From a start that is already good (nsmlib's gradient start is polished on its linear piece),
 HiGHS's RINS and RENS sub-MIPs at the root spend most of the solve and rarely improve it.
-Measured with one thread and the gradient start, on the benchmark's targets: the authors'
-``photonic_net`` (10 -> [200]*3 -> 201, unreachable) certified in 2.4 s instead of 8-18 s
-(73-86 % of it sub-MIPs), ``scaling-width-100`` gray in 0.6-2.3 s instead of 1.4-5.8 s,
-``spectral-44ink`` in 3.5-16 s instead of 5.7-17 s on five of six targets (one gray target
-went from 11 to 15 s)."""
+Measured with one thread and the gradient start on the benchmark's seeded targets (HiGHS 1.16):
+the authors' ``photonic_net`` (10 -> [200]*3 -> 201), three unreachable targets, 2.4-2.6 s
+instead of 8.4-18.5 s (RENS alone off: 4.0-7.2 s); ``scaling-width-100``'s three gray targets
+0.7-2.6 s instead of 1.6-6.5 s; ``spectral-44ink``'s five certified gray and unreachable targets
+a geometric mean of 7.8 s instead of 9.5 s, although one of them went from 10.9 to 15.5 s."""
 
 _STATUS = {
     "kOptimal": "optimal",
