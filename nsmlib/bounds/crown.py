@@ -86,6 +86,13 @@ class ArrayNet:
         # rows W^k and -W^k stacked: one backward pass gives lower and upper bounds of z^k
         self.W2 = [_keep(np.concatenate([w, -w], 0)) for w in W]
         self.b2 = [np.concatenate([b, -b], 0) for b in self.b]
+        # [W | b] of dense layers: one product gives a backward step's coefficients and constant
+        self.Wb = [
+            np.ascontiguousarray(np.concatenate([w, b[:, None]], 1))
+            if isinstance(w, np.ndarray)
+            else None
+            for w, b in zip(self.W, self.b, strict=True)
+        ]
 
     @property
     def num_layers(self) -> int:
@@ -158,16 +165,30 @@ def backward(net: ArrayNet, lam, const, relax, top: int):
         a_l, a_u, c_u = relax[j]
         # lam+ a_l + lam- a_u = lam a_l + lam- (a_u - a_l): the second term and lam- c_u live
         # only on neurons unstable in some box (few, on the small boxes of a deep search)
-        cols = np.flatnonzero(((a_u != a_l) | (c_u != 0.0)).any(0))
-        if cols.size:
-            neg = np.minimum(lam[..., cols], 0.0)
-            const = const + _bmv(neg, c_u[:, cols])
-            extra = neg * (a_u - a_l)[:, None, cols]
-        lam = lam * a_l[:, None, :]
-        if cols.size:
-            lam[..., cols] += extra
-        const = const + lam @ net.b[j]
-        lam = _rmat(lam, net.W[j])
+        d = a_u - a_l
+        cols = np.flatnonzero(((d != 0.0) | (c_u != 0.0)).any(0))
+        if 2 * cols.size > lam.shape[-1]:  # most of them: whole-width products are cheaper
+            neg = np.minimum(lam, 0.0)
+            const = const + _bmv(neg, c_u)
+            neg *= d[:, None, :]
+            lam = lam * a_l[:, None, :]
+            lam += neg
+        else:
+            if cols.size:
+                neg = np.minimum(lam[..., cols], 0.0)
+                const = const + _bmv(neg, c_u[:, cols])
+                neg *= d[:, None, cols]
+            lam = lam * a_l[:, None, :]
+            if cols.size:
+                lam[..., cols] += neg
+        if net.Wb[j] is not None:
+            B, R, m = lam.shape
+            out = (lam.reshape(B * R, m) @ net.Wb[j]).reshape(B, R, -1)
+            const = const + out[..., -1]
+            lam = out[..., :-1]
+        else:
+            const = const + lam @ net.b[j]
+            lam = _rmat(lam, net.W[j])
     return lam, const
 
 
