@@ -46,14 +46,6 @@ SPARSE_DENSITY = 0.2
 :data:`SPARSE_MIN_SIZE` entries is held as a scipy CSR array by :class:`ArrayNet`: its products
 cost its nonzeros, and its copies (transposed, split by sign) stay small."""
 SPARSE_MIN_SIZE = 50_000
-PAIR_SHARE = 0.5
-""":func:`layer_bounds` bounds a layer by one backward pass per (box, neuron) pair that needs
-it, instead of the neurons unstable in some box of the batch on every box, when the pairs are
-at most this share of the latter.  Measured on batches of 128 boxes with their parents' bounds
-(one thread): 2.0 times faster on ``scaling-depth-6`` at box width 0.04 (1.6 unstable neurons per
-layer and box, 16-30 in the batch) and 1.8 times on ``spectral-8ink`` at width 0.1.  The
-searches of the benchmark suite's gray targets rarely have such batches (same nodes, same
-times); a worst case on the metasurface net went from 15.2 to 14.2 s."""
 
 
 def _keep(w: np.ndarray):
@@ -402,19 +394,15 @@ def layer_bounds(
             rows = np.flatnonzero(need.any(0))
             if crown and rows.size:
                 m = net.W[k].shape[0]
-                bi, ni = np.nonzero(need)
-                if bi.size <= PAIR_SHARE * B * rows.size:
-                    _crown_pairs(net, k, bi, ni, relax, xl, xu, design_rows, lo, up)
-                else:
-                    r = rows.size
-                    both = np.concatenate([rows, rows + m])
-                    lam = np.broadcast_to(dense(net.W2[k][both]), (B, 2 * r, net.W[k].shape[1]))
-                    const = np.broadcast_to(net.b2[k][both], (B, 2 * r))
-                    lam_x, const = backward(net, lam, const, relax, k - 1)
-                    val, _ = concretise_rows(lam_x, const, xl, xu, design_rows)
-                    sel = need[:, rows]
-                    lo[:, rows] = np.where(sel, np.maximum(lo[:, rows], val[:, :r]), lo[:, rows])
-                    up[:, rows] = np.where(sel, np.minimum(up[:, rows], -val[:, r:]), up[:, rows])
+                r = rows.size
+                both = np.concatenate([rows, rows + m])
+                lam = np.broadcast_to(dense(net.W2[k][both]), (B, 2 * r, net.W[k].shape[1]))
+                const = np.broadcast_to(net.b2[k][both], (B, 2 * r))
+                lam_x, const = backward(net, lam, const, relax, k - 1)
+                val, _ = concretise_rows(lam_x, const, xl, xu, design_rows)
+                sel = need[:, rows]
+                lo[:, rows] = np.where(sel, np.maximum(lo[:, rows], val[:, :r]), lo[:, rows])
+                up[:, rows] = np.where(sel, np.minimum(up[:, rows], -val[:, r:]), up[:, rows])
         if k == 0 and prior is not None:
             lo = np.maximum(lo, prior[0][0])
             up = np.minimum(up, prior[1][0])
@@ -429,21 +417,6 @@ def layer_bounds(
         if k < n_layers - 1:
             relax.append(relaxation(lo, up))
     return LayerBounds(lows, ups, n_layers - 1, int(B), empty if phases is not None else None)
-
-
-def _crown_pairs(net, k, bi, ni, relax, xl, xu, design_rows, lo, up) -> None:
-    """CROWN bounds of pre-activation ``ni`` of layer ``k`` on box ``bi``, one backward pass
-    per pair (the pairs are the batch), written into ``lo``/``up`` in place."""
-    m = net.W[k].shape[0]
-    P = bi.size
-    rows2 = dense(net.W2[k][np.concatenate([ni, ni + m])])  # (2P, m_prev): lower, then upper
-    lam = np.ascontiguousarray(rows2.reshape(2, P, -1).transpose(1, 0, 2))
-    const = np.stack([net.b2[k][ni], net.b2[k][ni + m]], 1)
-    sub = [tuple(a[bi] for a in r) for r in relax]
-    lam_x, const = backward(net, lam, const, sub, k - 1)
-    val, _ = concretise_rows(lam_x, const, xl[bi], xu[bi], design_rows)
-    lo[bi, ni] = np.maximum(lo[bi, ni], val[:, 0])
-    up[bi, ni] = np.minimum(up[bi, ni], -val[:, 1])
 
 
 def crown_bounds(network, lower, upper, **_) -> NetworkBounds:
