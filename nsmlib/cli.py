@@ -41,6 +41,8 @@ EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
 EXIT_NOT_CERTIFIED = 0
+EXIT_INTERRUPTED = 130
+"""SIGINT (Ctrl-C): the best design so far is printed with ``status: "interrupted"``."""
 
 VALUE_OPTIONS = {
     "--target", "--lower", "--upper", "--design", "--grid", "--sum", "--eps", "--time-limit",
