@@ -10,6 +10,11 @@ pickled code).  Caps, each overridable by an environment variable for a server:
 * the network: :data:`MAX_PARAMETERS` weights and biases (``NSM_UPLOAD_PARAMETERS``) and at
   most :data:`MAX_SIZE` inputs or outputs.
 
+The parameter cap is the readers' own pre-check (:func:`upload_limits`, a
+:class:`nsmlib.io.limits.ReadLimits` with the cap both per matrix and in all): the size of every
+layer is computed from the declared shapes and refused before it is built, so a file of a few
+hundred bytes that declares a huge layer is refused in milliseconds, with flat memory.
+
 The design box of an uploaded model is ``[lower, upper]`` for every input (the *box* field);
 it has no simulator, so its presets are its own predictions.
 """
@@ -59,6 +64,21 @@ def parameter_cap() -> int:
     return int(_env_float("NSM_UPLOAD_PARAMETERS", MAX_PARAMETERS))
 
 
+def upload_limits():
+    """The readers' caps for an upload: :func:`parameter_cap` weights and biases in all and in
+    any one matrix (a :class:`nsmlib.io.limits.ReadLimits`)."""
+    from nsmlib.io.limits import ReadLimits, default_limits
+
+    cap = parameter_cap()
+    base = default_limits()
+    return ReadLimits(
+        matrix_entries=min(cap, base.matrix_entries),
+        total_entries=min(cap, base.total_entries),
+        max_abs_weight=base.max_abs_weight,
+        source="NSM_UPLOAD_PARAMETERS",
+    )
+
+
 def parse_box(text: str) -> tuple[float, float]:
     """``"lower, upper"`` as two finite floats with ``lower < upper`` (else InputError)."""
     parts = [p for p in re.split(r"[,\s;]+", str(text).strip()) if p]
@@ -90,6 +110,7 @@ def read_upload(name: str, content: bytes, box: tuple[float, float] = (0.0, 1.0)
         caps; the message says which.
     """
     from nsmlib.io import read_network
+    from nsmlib.io.limits import LimitError
 
     base = Path(str(name)).name
     suffix = Path(base).suffix.lower()
@@ -101,14 +122,20 @@ def read_upload(name: str, content: bytes, box: tuple[float, float] = (0.0, 1.0)
     if not content:
         raise InputError(f"{base!r} is empty")
     stem = re.sub(r"[^A-Za-z0-9._-]+", "_", Path(base).stem)[:60] or "model"
+    limits = upload_limits()
     try:
         if suffix == ".onnx":
-            net = read_network(_onnx_model(base, content), name=stem)
+            net = read_network(_onnx_model(base, content), name=stem, limits=limits)
         else:
             with tempfile.TemporaryDirectory(prefix="nsm-upload-") as tmp:
                 path = Path(tmp) / f"{stem}{suffix}"
                 path.write_bytes(content)
-                net = read_network(path, name=stem)
+                net = read_network(path, name=stem, limits=limits)
+    except LimitError as exc:  # refused before the large arrays exist
+        raise InputError(
+            f"{base!r}: {exc.what} would need {exc.count:,} parameters; the cap is "
+            f"{exc.cap:,} (NSM_UPLOAD_PARAMETERS)"
+        ) from None
     except InputError as exc:  # the readers' own words (unsupported layer, ...)
         msg = str(exc)
         named = repr(base) in msg or msg.startswith(f"{stem}{suffix}")

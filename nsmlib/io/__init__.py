@@ -1,6 +1,8 @@
 """Readers: torch modules, state dicts and ONNX files -> :class:`~nsmlib.network.NetworkDefinition`.
 
 :func:`read_network` picks a reader from a registry keyed by file suffix or object kind.
+Every reader checks the size of what it builds against the caps of :mod:`nsmlib.io.limits`
+(:class:`ReadLimits`) before allocating it.
 """
 
 from __future__ import annotations
@@ -8,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from nsmlib.errors import InputError
+from nsmlib.io.limits import ReadLimits, using
 from nsmlib.io.onnx_graph import read_onnx
 from nsmlib.io.state_dict import read_state_dict
 from nsmlib.io.torch_module import read_torch_module
@@ -21,10 +24,21 @@ FILE_READERS = {
 }
 
 
-def read_network(source, name: str | None = None) -> NetworkDefinition:
+def read_network(
+    source, name: str | None = None, limits: ReadLimits | None = None
+) -> NetworkDefinition:
     """Read a network from a path (``.onnx``, ``.pt``, ``.pth``, ``.ckpt``), a shipped
     surrogate's name (``"spectral-4ink"``, as ``nsmlib invert NAME`` takes it), a torch module,
-    a state dict, an ``onnx.ModelProto`` or a :class:`NetworkDefinition` (returned as is)."""
+    a state dict, an ``onnx.ModelProto`` or a :class:`NetworkDefinition` (returned as is).
+
+    ``limits`` replaces the caps on what reading may allocate (default:
+    :func:`nsmlib.io.limits.default_limits`); a model over them raises
+    :class:`~nsmlib.errors.InputError` before the large arrays exist."""
+    with using(limits):
+        return _read(source, name)
+
+
+def _read(source, name: str | None) -> NetworkDefinition:
     if isinstance(source, NetworkDefinition):
         return source
     if isinstance(source, (str, Path)):
@@ -59,4 +73,11 @@ def read_network(source, name: str | None = None) -> NetworkDefinition:
     raise InputError(f"cannot read a network from a {type(source).__name__}")
 
 
-__all__ = ["read_network", "read_onnx", "read_state_dict", "read_torch_module", "FILE_READERS"]
+__all__ = [
+    "read_network",
+    "read_onnx",
+    "read_state_dict",
+    "read_torch_module",
+    "FILE_READERS",
+    "ReadLimits",
+]

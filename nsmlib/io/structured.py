@@ -15,6 +15,9 @@ for input channels :math:`c` of the output channel's group; zero padding simply 
 whose :math:`u` falls outside the input.  A transposed convolution is the same sum read the other
 way (input position :math:`q`, output position :math:`u = q s - p + k \delta`).  Matrices are
 dense: the formulations keep only their nonzeros.
+
+Strides, dilations and groups must be at least 1 and pads at least 0; every matrix is sized
+from the shapes and checked against :mod:`nsmlib.io.limits` before it is built.
 """
 
 from __future__ import annotations
@@ -23,7 +26,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from nsmlib.errors import DimensionError
+from nsmlib.errors import DimensionError, InputError
+from nsmlib.io import limits
 
 
 def _tuple(value, d: int) -> tuple[int, ...]:
@@ -49,6 +53,29 @@ def _ravel(idx: np.ndarray, shape: Sequence[int]) -> np.ndarray:
     for a, n in enumerate(shape):
         out = out * n + idx[..., a]
     return out
+
+
+def _positive(values: Sequence[int], what: str, minimum: int = 1) -> None:
+    if any(int(v) < minimum for v in values):
+        raise InputError(f"{what} {tuple(int(v) for v in values)} must be at least {minimum}")
+
+
+def _check_window(
+    kernel: Sequence[int], stride, dilation, pads, groups: int = 1, output_padding=None
+) -> None:
+    """Refuse zero or negative kernels, strides, dilations and groups and negative pads."""
+    _positive(kernel, "kernel shape")
+    _positive(stride, "strides")
+    _positive(dilation, "dilations")
+    _positive((groups,), "group")
+    _positive((*pads[0], *pads[1]), "pads", 0)
+    if output_padding is not None:
+        _positive(output_padding, "output_padding", 0)
+
+
+def _check_grid(n_out: int, n_kernel: int, d: int, what: str) -> None:
+    """The index arrays of every (output position, kernel offset) pair, before they exist."""
+    limits.check_entries(n_out * n_kernel * max(d, 1), what, "kernel positions")
 
 
 def conv_output_size(size, kernel, stride, pad_begin, pad_end, dilation, ceil=False) -> int:
@@ -78,6 +105,7 @@ def conv_matrix(
     if len(spatial) != d:
         raise DimensionError(f"a {d}-D kernel on a tensor of shape {tuple(in_shape)}")
     c_out, c_in_g = w.shape[:2]
+    _positive((groups,), "group")
     if c_in_g * groups != c_in or c_out % groups:
         raise DimensionError(
             f"weight {w.shape} with groups={groups} does not take {c_in} input channels"
@@ -85,11 +113,14 @@ def conv_matrix(
     k_shape = w.shape[2:]
     s, dil = _tuple(stride, d), _tuple(dilation, d)
     pb, pe = (tuple(pads[0]), tuple(pads[1])) if pads is not None else ((0,) * d, (0,) * d)
+    _check_window(k_shape, s, dil, (pb, pe), groups)
     out = tuple(
         conv_output_size(spatial[a], k_shape[a], s[a], pb[a], pe[a], dil[a]) for a in range(d)
     )
     if min(out) < 1:
         raise DimensionError(f"the kernel {k_shape} does not fit the input {tuple(in_shape)}")
+    limits.check_matrix(c_out * limits.size(out), c_in * limits.size(spatial), "the convolution")
+    _check_grid(limits.size(out), limits.size(k_shape), d, "the convolution")
     q, k = _grid(out), _grid(k_shape)  # (P, d), (Kp, d)
     u = q[:, None, :] * np.array(s) - np.array(pb) + k[None, :, :] * np.array(dil)  # (P, Kp, d)
     valid = np.all((u >= 0) & (u < np.array(spatial)), axis=-1)
@@ -128,6 +159,7 @@ def conv_transpose_matrix(
     c_in, spatial = int(in_shape[0]), tuple(int(s) for s in in_shape[1:])
     if len(spatial) != d:
         raise DimensionError(f"a {d}-D kernel on a tensor of shape {tuple(in_shape)}")
+    _positive((groups,), "group")
     if w.shape[0] != c_in or c_in % groups:
         raise DimensionError(f"weight {w.shape} with groups={groups} does not take {c_in} channels")
     c_out_g = w.shape[1]
@@ -135,12 +167,17 @@ def conv_transpose_matrix(
     k_shape = w.shape[2:]
     s, dil, op = _tuple(stride, d), _tuple(dilation, d), _tuple(output_padding, d)
     pb, pe = (tuple(pads[0]), tuple(pads[1])) if pads is not None else ((0,) * d, (0,) * d)
+    _check_window(k_shape, s, dil, (pb, pe), groups, op)
     out = tuple(
         (spatial[a] - 1) * s[a] - pb[a] - pe[a] + dil[a] * (k_shape[a] - 1) + op[a] + 1
         for a in range(d)
     )
     if min(out) < 1:
         raise DimensionError(f"a transposed convolution with no output on {tuple(in_shape)}")
+    limits.check_matrix(
+        c_out * limits.size(out), c_in * limits.size(spatial), "the transposed convolution"
+    )
+    _check_grid(limits.size(spatial), limits.size(k_shape), d, "the transposed convolution")
     q, k = _grid(spatial), _grid(k_shape)
     u = q[:, None, :] * np.array(s) - np.array(pb) + k[None, :, :] * np.array(dil)
     valid = np.all((u >= 0) & (u < np.array(out)), axis=-1)
@@ -177,11 +214,15 @@ def pool_windows(
     s = _tuple(stride if stride is not None else k_shape, d)
     dil = _tuple(dilation, d)
     pb, pe = (tuple(pads[0]), tuple(pads[1])) if pads is not None else ((0,) * d, (0,) * d)
+    _check_window(k_shape, s, dil, (pb, pe))
     out = tuple(
         conv_output_size(spatial[a], k_shape[a], s[a], pb[a], pe[a], dil[a], ceil) for a in range(d)
     )
     if min(out) < 1:
         raise DimensionError(f"the pooling window {k_shape} does not fit {tuple(in_shape)}")
+    # every window's output row of the pooling map (or of the first max-pooling level)
+    limits.check_matrix(c * limits.size(out), c * limits.size(spatial), "the pooling")
+    _check_grid(limits.size(out), limits.size(k_shape), d, "the pooling")
     q, k = _grid(out), _grid(k_shape)
     u = q[:, None, :] * np.array(s) - np.array(pb) + k[None, :, :] * np.array(dil)
     inside = np.all((u >= 0) & (u < np.array(spatial)), axis=-1)
@@ -199,25 +240,50 @@ def pool_windows(
 def average_matrix(windows: list[np.ndarray], divisors: np.ndarray, width: int) -> np.ndarray:
     """The affine map of average pooling: output ``j`` is the sum of its window over its
     divisor."""
+    limits.check_matrix(len(windows), width, "the average pooling")
+    divisors = np.asarray(divisors, dtype=np.float64)
+    if len(divisors) != len(windows) or np.any(~(divisors > 0)):
+        raise InputError("an average pooling window holds no input (it lies in the padding)")
     M = np.zeros((len(windows), width))
     for j, win in enumerate(windows):
         np.add.at(M[j], win, 1.0 / float(divisors[j]))
     return M
 
 
-def channel_affine(scale: np.ndarray, shift: np.ndarray, shape: Sequence[int]):
+def channel_affine(
+    scale: np.ndarray, shift: np.ndarray, shape: Sequence[int], diagonal: bool = False
+):
     """``y[c, ...] = scale[c] x[c, ...] + shift[c]`` (a folded batch normalisation) as a diagonal
-    map on the flat tensor."""
-    per = int(np.prod(shape[1:])) if len(shape) > 1 else 1
+    map on the flat tensor: a dense matrix, or with ``diagonal=True`` a
+    :class:`~nsmlib.io._assemble.Sparse` diagonal that the readers compose without the dense
+    ``n x n``."""
+    per = limits.size(shape[1:]) if len(shape) > 1 else 1
     if len(scale) != int(shape[0]):
         raise DimensionError(f"{len(scale)} channel scales for a tensor of shape {tuple(shape)}")
+    if diagonal:
+        from nsmlib.io._assemble import Sparse
+
+        return Sparse.diagonal(np.repeat(scale, per)), np.repeat(shift, per)
+    limits.check_matrix(len(scale) * per, len(scale) * per, "the per-channel map")
     return np.diag(np.repeat(scale, per)), np.repeat(shift, per)
 
 
 def transpose_matrix(shape: Sequence[int], perm: Sequence[int]) -> np.ndarray:
     """The permutation matrix of ``x.transpose(perm)`` on the flat tensor of ``shape``."""
-    n = int(np.prod(shape))
-    idx = np.arange(n).reshape(tuple(shape)).transpose(tuple(perm)).reshape(-1)
+    n = limits.size(shape)
+    idx = transpose_index(shape, perm)
+    limits.check_matrix(n, n, "the transpose")
     P = np.zeros((n, n))
     P[np.arange(n), idx] = 1.0
     return P
+
+
+def transpose_index(shape: Sequence[int], perm: Sequence[int]) -> np.ndarray:
+    """``x.transpose(perm).reshape(-1) == x.reshape(-1)[index]``; ``perm`` must be a
+    permutation of the axes of ``shape``."""
+    perm = [int(p) for p in perm]
+    if sorted(perm) != list(range(len(shape))):
+        raise DimensionError(f"perm={perm} is not a permutation of the {len(shape)} axes")
+    n = limits.size(shape)
+    limits.check_entries(n, "the transpose")
+    return np.arange(n).reshape(tuple(int(v) for v in shape)).transpose(tuple(perm)).reshape(-1)

@@ -15,6 +15,9 @@ the affine map
 and nested ``Sequential`` containers (:mod:`nsmlib.io.structured` turns convolutions and pooling
 into affine maps, :mod:`nsmlib.io._assemble` rewrites leaky ReLUs and max pooling as ReLUs).
 Anything else, a 3-D kernel or a padding mode other than zeros is rejected by name and position.
+So are parameters that are not finite or beyond :data:`nsmlib.io.limits.MAX_ABS_WEIGHT`, a
+negative running variance, and a map over the caps of :mod:`nsmlib.io.limits` (checked from the
+shapes before the map is built).
 """
 
 from __future__ import annotations
@@ -25,27 +28,38 @@ from collections.abc import Callable
 import numpy as np
 
 import nsmlib.io.structured as structured
-from nsmlib.errors import InputError, UnsupportedLayerError
+from nsmlib.errors import DimensionError, InputError, UnsupportedLayerError
+from nsmlib.io import limits as _limits
 from nsmlib.io._assemble import RELU, Step, affine, assemble, step_shape
 from nsmlib.network import NetworkDefinition
 
 Shape = tuple[int, ...]
 
 
-def _np(t) -> np.ndarray:
-    return t.detach().cpu().to(dtype=__import__("torch").float64).numpy()
+def _np(t, what: str = "a parameter") -> np.ndarray:
+    """A parameter or buffer as float64, refused unless dense, real, finite and within
+    :data:`nsmlib.io.limits.MAX_ABS_WEIGHT`."""
+    import torch
+
+    if t.layout != torch.strided or t.is_complex():
+        raise InputError(
+            f"{what} is a {'sparse' if t.layout != torch.strided else 'complex'} tensor"
+        )
+    _limits.check_entries(t.numel(), what)
+    return _limits.check_values(t.detach().cpu().to(dtype=torch.float64).numpy(), what)
 
 
 def _linear(mod, pos: str, shape: Shape | None = None) -> list[Step]:
-    w = _np(mod.weight)
-    b = _np(mod.bias) if mod.bias is not None else np.zeros(w.shape[0])
+    w = _np(mod.weight, "its weight")
+    b = _np(mod.bias, "its bias") if mod.bias is not None else np.zeros(w.shape[0])
     if shape is None or len(shape) == 1:
         return [affine(w, b)]
     if shape[-1] != w.shape[1]:
         raise UnsupportedLayerError(
             "Linear", pos, f"it takes {w.shape[1]} features but the last axis of {shape} differs"
         )
-    rep = int(np.prod(shape[:-1]))  # a Linear acts on the last axis of every position
+    rep = _limits.size(shape[:-1])  # a Linear acts on the last axis of every position
+    _limits.check_matrix(rep * w.shape[0], rep * w.shape[1], "its map of every position")
     return [affine(np.kron(np.eye(rep), w), np.tile(b, rep), "dense", (*shape[:-1], w.shape[0]))]
 
 
@@ -57,12 +71,20 @@ def _batchnorm(mod, pos: str, shape: Shape | None = None) -> list[Step]:
         )
     if mod.running_mean is None or mod.running_var is None:
         raise UnsupportedLayerError(kind, pos, "it keeps no running statistics")
-    scale = 1.0 / np.sqrt(_np(mod.running_var) + mod.eps)
-    gamma = _np(mod.weight) if mod.weight is not None else np.ones_like(scale)
-    beta = _np(mod.bias) if mod.bias is not None else np.zeros_like(scale)
-    d = gamma * scale
+    var = _np(mod.running_var, "its running variance")
+    if np.any(var < 0) or np.any(var + mod.eps <= 0):
+        raise InputError(f"{kind} at {pos}: its running variance is negative (or zero, eps=0)")
+    with np.errstate(all="ignore"):
+        scale = 1.0 / np.sqrt(var + mod.eps)
+    gamma = _np(mod.weight, "its weight") if mod.weight is not None else np.ones_like(scale)
+    beta = _np(mod.bias, "its bias") if mod.bias is not None else np.zeros_like(scale)
+    with np.errstate(all="ignore"):
+        d = gamma * scale
+        shift = beta - d * _np(mod.running_mean, "its running mean")
+    if not (np.all(np.isfinite(d)) and np.all(np.isfinite(shift))):
+        raise InputError(f"{kind} at {pos}: its folded scale overflows")
     shape = shape or (len(d),)
-    w, b = structured.channel_affine(d, beta - d * _np(mod.running_mean), shape)
+    w, b = structured.channel_affine(d, shift, shape, diagonal=True)
     return [affine(w, b, "batchnorm", shape)]
 
 
@@ -99,14 +121,18 @@ def _conv(mod, pos: str, shape: Shape | None = None) -> list[Step]:
     _check_padding_mode(mod, pos)
     shape = _spatial(mod, pos, shape, d)
     M, out = structured.conv_matrix(
-        _np(mod.weight), shape, mod.stride, _pads(mod, d), mod.dilation, mod.groups
+        _np(mod.weight, "its weight"), shape, mod.stride, _pads(mod, d), mod.dilation, mod.groups
     )
     return [affine(M, _bias(mod, out), f"conv{d}d", out)]
 
 
 def _bias(mod, out: Shape) -> np.ndarray:
     per = int(np.prod(out[1:]))
-    return np.repeat(_np(mod.bias), per) if mod.bias is not None else np.zeros(out[0] * per)
+    return (
+        np.repeat(_np(mod.bias, "its bias"), per)
+        if mod.bias is not None
+        else np.zeros(out[0] * per)
+    )
 
 
 def _conv_transpose(mod, pos: str, shape: Shape | None = None) -> list[Step]:
@@ -115,7 +141,13 @@ def _conv_transpose(mod, pos: str, shape: Shape | None = None) -> list[Step]:
     shape = _spatial(mod, pos, shape, d)
     p = structured._tuple(mod.padding, d)
     M, out = structured.conv_transpose_matrix(
-        _np(mod.weight), shape, mod.stride, (p, p), mod.output_padding, mod.dilation, mod.groups
+        _np(mod.weight, "its weight"),
+        shape,
+        mod.stride,
+        (p, p),
+        mod.output_padding,
+        mod.dilation,
+        mod.groups,
     )
     return [affine(M, _bias(mod, out), f"convtranspose{d}d", out)]
 
@@ -148,7 +180,7 @@ def _avgpool(mod, pos: str, shape: Shape | None = None) -> list[Step]:
         div = counts
     else:
         div = np.array([len(w) for w in windows])
-    M = structured.average_matrix(windows, div, int(np.prod(shape)))
+    M = structured.average_matrix(windows, div, _limits.size(shape))
     return [affine(M, np.zeros(M.shape[0]), "avgpool", out)]
 
 
@@ -250,7 +282,13 @@ def _steps(seq, prefix: str, readers: dict, shape: Shape | None) -> tuple[list[S
             raise UnsupportedLayerError(type(mod).__name__, pos)
         if shape is None and isinstance(mod, nn.Linear):
             shape = (mod.in_features,)
-        for step in _call(reader, mod, pos, shape):
+        try:
+            produced = _call(reader, mod, pos, shape)
+        except (DimensionError, InputError) as exc:
+            msg = " ".join(str(exc).split())
+            kind = type(mod).__name__
+            raise _limits.reworded(exc, "" if pos in msg else f"{kind} at {pos}: ") from None
+        for step in produced:
             shape = step_shape(step, shape)
             steps.append(step)
     return steps, shape
@@ -261,6 +299,7 @@ def read_torch_module(
     name: str = "torch-model",
     readers: dict | None = None,
     input_shape: tuple[int, ...] | None = None,
+    limits: _limits.ReadLimits | None = None,
 ) -> NetworkDefinition:
     """Read a ``torch.nn.Sequential`` (or a module whose ``layers`` is one).
 
@@ -277,7 +316,14 @@ def read_torch_module(
         The shape of one input sample, channels first, e.g. ``(1, 7, 7)``; needed when the model
         starts with a convolution or pooling (a model starting with ``Linear`` gives its own).
         The network's input is that tensor flattened in C order.
+    limits
+        Caps on what reading may allocate (default: those of :mod:`nsmlib.io.limits`).
     """
+    with _limits.using(limits):
+        return _read_torch_module(module, name, readers, input_shape)
+
+
+def _read_torch_module(module, name, readers, input_shape) -> NetworkDefinition:
     from torch import nn
 
     table = _module_readers()

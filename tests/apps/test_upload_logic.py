@@ -128,3 +128,89 @@ def test_app_solves_an_uploaded_model_and_says_why_it_refuses_one():
     # the shipped ones are still there
     app.select_surrogate("demo-peaks-2")
     assert app.surrogate_name == "demo-peaks-2"
+
+
+def _add_bomb(n: int) -> bytes:
+    """A graph input of ``n`` values and an Add of one constant: some 120 bytes whose dense
+    affine map would be ``n x n``."""
+    from onnx import TensorProto, helper, numpy_helper
+
+    graph = helper.make_graph(
+        [helper.make_node("Add", ["x", "c"], ["y"], name="add")],
+        "bomb",
+        [helper.make_tensor_value_info("x", TensorProto.FLOAT, ["N", n])],
+        [helper.make_tensor_value_info("y", TensorProto.FLOAT, None)],
+        initializer=[numpy_helper.from_array(np.ones(1, dtype=np.float32), "c")],
+    )
+    return helper.make_model(graph).SerializeToString()
+
+
+def test_a_memory_bomb_upload_is_refused_before_it_is_built():
+    """The parameter cap is the readers' pre-check: the 12,000 x 12,000 map of a 120-byte file
+    is refused by its declared shape, with its node named."""
+    content = _add_bomb(12000)
+    assert len(content) < 200
+    with pytest.raises(Exception, match=r"parameters; the cap is 2,000,000") as info:
+        read_upload("bomb.onnx", content)
+    msg = str(info.value)
+    assert type(info.value).__name__ == "InputError"
+    assert "'bomb.onnx'" in msg and "node 0 (add, Add)" in msg and "144,000,000" in msg
+
+
+def test_a_memory_bomb_upload_keeps_memory_flat():
+    """In a fresh process: reading the bomb raises the resident high-water mark by a few MB
+    (the dense map alone would be 1.1 GB)."""
+    import json
+    import subprocess
+    import sys
+
+    code = f"""
+import json
+from nsmlib.apps._upload import read_upload
+
+def hwm():
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) / 1024 for line in f if line.startswith("VmHWM:"))
+
+content = {_add_bomb(12000)!r}
+try:
+    read_upload("tiny.onnx", {_onnx_bytes()!r})  # the readers' own imports, once
+except Exception:
+    pass
+before = hwm()
+try:
+    read_upload("bomb.onnx", content)
+    result = "read"
+except Exception as exc:
+    result = type(exc).__name__
+print(json.dumps({{"result": result, "before": before, "after": hwm()}}))
+"""
+    if not Path("/proc/self/status").exists():
+        pytest.skip("needs /proc/self/status (Linux)")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    report = json.loads(run.stdout.strip().splitlines()[-1])
+    assert report["result"] == "InputError", report
+    assert report["after"] - report["before"] < 50, report
+
+
+def test_an_elementwise_constant_before_a_layer_fits_the_upload_cap(monkeypatch):
+    """A scaling on 1,000 inputs before a Gemm is read as a scaling, not a 1,000 x 1,000
+    matrix: it passes a cap of 10,000 parameters."""
+    from onnx import TensorProto, helper, numpy_helper
+
+    rng = np.random.default_rng(3)
+    inits = {"c": rng.uniform(1, 2, 1000), "W": rng.normal(size=(5, 1000)), "b": np.zeros(5)}
+    graph = helper.make_graph(
+        [
+            helper.make_node("Mul", ["x", "c"], ["s"], name="scale"),
+            helper.make_node("Gemm", ["s", "W", "b"], ["y"], name="fc", transB=1),
+        ],
+        "scaled",
+        [helper.make_tensor_value_info("x", TensorProto.FLOAT, ["N", 1000])],
+        [helper.make_tensor_value_info("y", TensorProto.FLOAT, None)],
+        initializer=[numpy_helper.from_array(v.astype(np.float32), k) for k, v in inits.items()],
+    )
+    monkeypatch.setenv("NSM_UPLOAD_PARAMETERS", "10000")
+    s = read_upload("scaled.onnx", helper.make_model(graph).SerializeToString())
+    assert [layer.weight.shape for layer in s.network.layers] == [(5, 1000)]
