@@ -33,8 +33,8 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 
+import nsmlib.io.limits as limits
 from nsmlib.errors import InputError
-from nsmlib.io import limits
 from nsmlib.network import AffineLayer, NetworkDefinition
 
 Step = tuple

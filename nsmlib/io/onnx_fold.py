@@ -16,8 +16,8 @@ import math
 
 import numpy as np
 
+import nsmlib.io.limits as limits
 from nsmlib.errors import InputError
-from nsmlib.io import limits
 from nsmlib.io._onnx_proto import to_array
 
 _INTEGER_TYPES = {2, 3, 4, 5, 6, 7, 12, 13}  # TensorProto integer types

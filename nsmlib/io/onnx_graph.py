@@ -36,9 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
+import nsmlib.io.limits as _limits
 import nsmlib.io.structured as structured
 from nsmlib.errors import DimensionError, InputError, UnsupportedLayerError
-from nsmlib.io import limits as _limits
 from nsmlib.io._assemble import RELU, Sparse, Step, affine, assemble, step_shape
 from nsmlib.io._onnx_proto import load as proto_load
 from nsmlib.io._onnx_proto import onnx_load

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+import nsmlib.io.limits as _limits
 from nsmlib.errors import DimensionError, InputError, NsmlibError, UnsupportedLayerError
-from nsmlib.io import limits as _limits
 from nsmlib.io._onnx_proto import _DTYPES, attribute_value, to_array
 
 Shape = tuple[int, ...]

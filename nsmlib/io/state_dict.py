@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+import nsmlib.io.limits as _limits
 from nsmlib.errors import DimensionError, InputError, UnsupportedLayerError
-from nsmlib.io import limits as _limits
 from nsmlib.network import NetworkDefinition, mlp
 
 _KEY = re.compile(r"^(?P<prefix>.*?)(?P<idx>\d+)\.(?P<kind>weight|bias)$")

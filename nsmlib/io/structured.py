@@ -26,8 +26,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+import nsmlib.io.limits as limits
 from nsmlib.errors import DimensionError, InputError
-from nsmlib.io import limits
 
 
 def _tuple(value, d: int) -> tuple[int, ...]:

@@ -27,9 +27,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+import nsmlib.io.limits as _limits
 import nsmlib.io.structured as structured
 from nsmlib.errors import DimensionError, InputError, UnsupportedLayerError
-from nsmlib.io import limits as _limits
 from nsmlib.io._assemble import RELU, Step, affine, assemble, step_shape
 from nsmlib.network import NetworkDefinition
 
