@@ -17,7 +17,10 @@
 Exit statuses: ``0`` the command ran (whatever the certificate: read ``status``), ``1`` the
 design constraints admit no design (``status: "infeasible"``), ``2`` bad input (one line on
 stderr, and with ``--json`` one object ``{"status": "error", "message": ...}`` on stdout, for
-argument errors too), ``3`` an internal error (a bug: the same one line and JSON object).
+argument errors too), ``3`` an internal error (a bug: the same one line and JSON object),
+``130`` interrupted (SIGINT, Ctrl-C: the best design so far is printed as usual, with status
+``interrupted``; a batch keeps every line written and prints its summary).
+``NSMLIB_PROGRESS=1`` writes each progress event of a solve as one line on stderr.
 Negative numbers may follow an option directly (``--target -0.1,0.2``).
 
 ``invert --html REPORT.html`` also writes a standalone HTML report of the result
@@ -83,10 +86,25 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+_BOX_OPTIONS = {"lower bound": "--lower", "upper bound": "--upper"}
+
+
 def _box(spec: str, what: str) -> np.ndarray:
+    """``--lower``/``--upper`` (or ``--grid``) read as a vector; a box bound of magnitude above
+    :data:`nsmlib.validate.VALUE_MAX` is refused under its option's name."""
     from nsmlib.io.vectors import read_vector
 
-    return read_vector(spec, what)
+    values = read_vector(spec, what)
+    if what in _BOX_OPTIONS:
+        validate.magnitude(values, _BOX_OPTIONS[what])
+    return values
+
+
+def _check_cluster_options(args) -> None:
+    """``--workers`` and ``--scheduler``, checked before any cluster starts."""
+    if getattr(args, "workers", None) is not None:
+        validate.count(args.workers, "--workers")
+    validate.scheduler(getattr(args, "scheduler", None), "--scheduler")
 
 
 def _resolve_model(spec: str):
@@ -109,32 +127,60 @@ def _invert_options(args) -> dict:
     """The solve options that ``invert`` and ``batch`` share."""
     return {
         **_solver_options(args),
-        "seed": args.seed,
+        "seed": validate.seed(args.seed, "--seed"),
         "method": args.method or args.solver,
         "hybrid": args.hybrid,
         "start": None if args.start == "none" else "gradient",
     }
 
 
+def _progress_printer(enabled: bool):
+    """With ``NSMLIB_PROGRESS=1``, a progress callback that writes each event of the solve as
+    one line on stderr (``nsmlib: progress seconds=... incumbent=... bound=... source=...``,
+    flushed at once: a script driving the command sees that it is solving); else ``None``."""
+    if not enabled:
+        return None
+
+    def show(pt) -> None:
+        sys.stderr.write(
+            f"nsmlib: progress seconds={pt.seconds:.3f} incumbent={pt.incumbent:.6g} "
+            f"bound={pt.bound:.6g} source={pt.source}\n"
+        )
+        sys.stderr.flush()
+
+    return show
+
+
 def _cmd_invert(args) -> int:
+    """``nsmlib invert``.  Ctrl-C (SIGINT) from the start of the command stops the solve at
+    its next check: the best design so far is printed as usual (one JSON object with
+    ``--json``) with status ``interrupted``, and the exit status is ``130``; a second Ctrl-C
+    quits at once (``main``'s ``KeyboardInterrupt`` clause).  ``NSMLIB_PROGRESS=1`` writes
+    each progress event on stderr (:func:`_progress_printer`)."""
+    import os
+
     from nsmlib.io.vectors import read_vector
+    from nsmlib.methods.interrupt import sigint_stops
     from nsmlib.problem import InverseProblem
 
     if args.html is not None:  # an unwritable report is bad input, found before the solve
         from nsmlib.report import check_report_path
 
         check_report_path(args.html)
-    net = _resolve_model(args.model)
-    target = read_vector(args.target, "target", matrix=True)
-    if target.shape[-1] != net.output_size:
-        raise DimensionError(
-            f"target has {target.shape[-1]} entries but {args.model} has {net.output_size} outputs"
-        )
-    opts = _invert_options(args)
-    constraints = _design_kwargs(args, net.input_size)
-    lower, upper = _box(args.lower, "lower bound"), _box(args.upper, "upper bound")
-    problem = InverseProblem(net, target, lower, upper, args.bounds, **constraints)
-    result = problem.solve(**opts)
+    with sigint_stops() as stop:
+        net = _resolve_model(args.model)
+        target = read_vector(args.target, "target", matrix=True)
+        if target.shape[-1] != net.output_size:
+            raise DimensionError(
+                f"target has {target.shape[-1]} entries but {args.model} has "
+                f"{net.output_size} outputs"
+            )
+        opts = _invert_options(args)
+        constraints = _design_kwargs(args, net.input_size)
+        lower, upper = _box(args.lower, "lower bound"), _box(args.upper, "upper bound")
+        problem = InverseProblem(net, target, lower, upper, args.bounds, **constraints)
+        progress = _progress_printer(os.environ.get("NSMLIB_PROGRESS") == "1")
+        result = problem.solve(**opts, stop=stop, on_progress=progress)
     report = None
     if args.html is not None:  # written before anything is printed: a failure prints one error
         report = _write_html_report(args, net, target, result, lower, upper)
@@ -151,6 +197,9 @@ def _cmd_invert(args) -> int:
     if result.status == "infeasible":
         sys.stderr.write(f"nsmlib: {result.message}\n")
         return EXIT_INFEASIBLE
+    if result.status == "interrupted":
+        sys.stderr.write("nsmlib: interrupted: the best design so far is printed\n")
+        return EXIT_INTERRUPTED
     return 0
 
 
@@ -190,7 +239,7 @@ def _design_kwargs(args, inputs: int) -> dict:
             raise InputError("--grid needs at least 1 step (0 leaves every input continuous)")
         out["grid"] = np.asarray(steps)
     if getattr(args, "sum", None) is not None:
-        out["total"] = args.sum
+        out["total"] = validate.magnitude(args.sum, "--sum")
     return out
 
 
@@ -208,8 +257,7 @@ def _cmd_bounds(args) -> int:
         **_design_kwargs(args, net.input_size),
     )
     t_max = validate.positive(args.t_max, "--t-max")
-    if args.workers is not None:
-        validate.count(args.workers, "--workers")
+    _check_cluster_options(args)
     try:
         space.check_feasible()
     except InfeasibleDesignError as exc:  # the same answer as invert gives
@@ -253,8 +301,13 @@ def _cmd_bounds(args) -> int:
 
 
 def _cmd_batch(args) -> int:
+    """``nsmlib batch``: every input, ``--out`` included, is checked (and ``--out`` locked)
+    before any cluster starts; SIGINT keeps every line written and prints the summary with
+    ``status: "interrupted"`` (exit ``130``)."""
+    from nsmlib.design import DesignSpace
     from nsmlib.io.vectors import read_vector
     from nsmlib.scaleout import client_for, dashboard_link, run_batch
+    from nsmlib.scaleout.batch import open_results
 
     net = _resolve_model(args.model)
     targets = np.atleast_2d(read_vector(args.targets, "targets", matrix=True))
@@ -263,48 +316,81 @@ def _cmd_batch(args) -> int:
             f"targets have {targets.shape[1]} entries per row but {args.model} has "
             f"{net.output_size} outputs"
         )
+    validate.magnitude(targets, "--targets")
     opts = _invert_options(args)
     constraints = _design_kwargs(args, net.input_size)
-    if args.workers is not None:
-        validate.count(args.workers, "--workers")
-    from nsmlib.design import DesignSpace
-
+    _check_cluster_options(args)
     lower, upper = _box(args.lower, "lower bound"), _box(args.upper, "upper bound")
     DesignSpace.create(net.input_size, lower, upper, **constraints)  # bad input: before work
-    with client_for(workers=args.workers, scheduler=args.scheduler) as client:
-        link = dashboard_link(client)
-        if link:
-            sys.stderr.write(f"nsmlib: Dask dashboard at {link}\n")
-        written, skipped = run_batch(
-            net, targets, args.out, lower, upper, client=client, progress=not args.json,
-            bounds=args.bounds, **opts, **constraints,
-        )  # fmt: skip
-    summary = {"status": "done", "rows": len(targets), "written": written, "skipped": skipped}
-    summary["out"] = str(args.out)
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        print(f"{written} targets solved, {skipped} already in {args.out}")
+    with open_results(args.out, "--out") as results:  # checked and locked: before any cluster
+        done = results.done(len(targets))
+        if results.ignored:
+            sys.stderr.write(
+                f"nsmlib: {results.ignored} unreadable lines of {args.out} are skipped; "
+                "their targets are solved again\n"
+            )
+        summary = {"status": "done", "rows": len(targets), "written": 0, "skipped": len(done)}
+        summary["out"] = str(args.out)
+        try:
+            if len(done) < len(targets):
+                with client_for(workers=args.workers, scheduler=args.scheduler) as client:
+                    link = dashboard_link(client)
+                    if link:
+                        sys.stderr.write(f"nsmlib: Dask dashboard at {link}\n")
+                    written, skipped = run_batch(
+                        net, targets, results, lower, upper, client=client,
+                        progress=not args.json, bounds=args.bounds, **opts, **constraints,
+                    )  # fmt: skip
+                summary.update(written=written, skipped=skipped)
+        except KeyboardInterrupt:  # every line written stays; the cluster is closed
+            summary.update(status="interrupted", written=results.written)
+            _print_batch_summary(args, summary)
+            sys.stderr.write(
+                f"nsmlib: interrupted: {results.written} targets written to {args.out}; run "
+                "the same command again to resume\n"
+            )
+            return EXIT_INTERRUPTED
+    _print_batch_summary(args, summary)
     return 0
 
 
+def _print_batch_summary(args, summary: dict) -> None:
+    if args.json:
+        print(json.dumps(summary))
+    elif summary["status"] == "interrupted":
+        print(
+            f"interrupted: {summary['written']} targets solved, {summary['skipped']} already "
+            f"in {args.out}"
+        )
+    else:
+        print(f"{summary['written']} targets solved, {summary['skipped']} already in {args.out}")
+
+
 def _cmd_robustness(args) -> int:
+    """``nsmlib robustness``; Ctrl-C and ``NSMLIB_PROGRESS=1`` as for ``invert``
+    (:func:`_cmd_invert`): the worst design so far, status ``interrupted``, exit ``130``."""
+    import os
+
     from nsmlib.io.vectors import read_vector
+    from nsmlib.methods.interrupt import sigint_stops
     from nsmlib.robustness import worst_case
 
-    net = _resolve_model(args.model)
-    opts = _solver_options(args)
-    r = worst_case(
-        net,
-        read_vector(args.design, "design"),
-        read_vector(args.target, "target"),
-        validate.positive(args.eps, "--eps"),
-        _box(args.lower, "lower bound"),
-        _box(args.upper, "upper bound"),
-        method=args.method,
-        relative=args.relative,
-        **opts,
-    )
+    with sigint_stops() as stop:
+        net = _resolve_model(args.model)
+        opts = _solver_options(args)
+        r = worst_case(
+            net,
+            read_vector(args.design, "design"),
+            read_vector(args.target, "target"),
+            validate.positive(args.eps, "--eps"),
+            _box(args.lower, "lower bound"),
+            _box(args.upper, "upper bound"),
+            method=args.method,
+            relative=args.relative,
+            stop=stop,
+            on_progress=_progress_printer(os.environ.get("NSMLIB_PROGRESS") == "1"),
+            **opts,
+        )
     if args.json:
         print(json.dumps(r.to_dict()))
     else:
@@ -314,6 +400,9 @@ def _cmd_robustness(args) -> int:
         )
         if r.message:
             print(r.message)
+    if r.status == "interrupted":
+        sys.stderr.write("nsmlib: interrupted: the worst design so far is printed\n")
+        return EXIT_INTERRUPTED
     return 0
 
 
@@ -383,7 +472,8 @@ def _add_cluster_options(p: argparse.ArgumentParser, jobs_alias: bool = False) -
     p.add_argument(
         "--scheduler",
         default=None,
-        help="address of a running Dask scheduler (default: $DASK_SCHEDULER_ADDRESS)",
+        help="address of a running Dask scheduler, tcp://host:port or host:port "
+        "(default: $DASK_SCHEDULER_ADDRESS)",
     )
 
 
@@ -434,7 +524,11 @@ def build_parser() -> argparse.ArgumentParser:
     bat = sub.add_parser("batch", help="many independent targets, on Dask, resumable")
     _add_invert_options(bat)
     bat.add_argument("--targets", required=True, help=".npy/.csv/.json matrix, one target a row")
-    bat.add_argument("--out", required=True, help="JSON-lines results file (appended, resumed)")
+    bat.add_argument(
+        "--out",
+        required=True,
+        help="JSON-lines results file (appended, resumed; locked while a batch writes it)",
+    )
     _add_cluster_options(bat)
     bat.add_argument("--json", action="store_true", help="print a JSON summary at the end")
     bat.set_defaults(func=_cmd_batch)
@@ -442,6 +536,17 @@ def build_parser() -> argparse.ArgumentParser:
     sur.add_argument("--json", action="store_true")
     sur.set_defaults(func=_cmd_surrogates)
     return p
+
+
+def _run_quietly(args) -> int:
+    """Run the command with numpy's floating-point warnings and every ``RuntimeWarning``
+    silenced: overflow in a far-off design is the solver's business, never stderr noise (the
+    one-line contract of exit ``2`` and ``3`` holds for every command)."""
+    import warnings
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return int(args.func(args))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -456,12 +561,15 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        return int(args.func(args))
+        return _run_quietly(args)
     except NsmlibError as exc:
         return _fail(str(exc))
-    except KeyboardInterrupt:
-        sys.stderr.write("nsmlib: interrupted\n")
-        return 130
+    except KeyboardInterrupt:  # before a solve could stop, or a second Ctrl-C: no result
+        message = "interrupted before a result was found"
+        sys.stderr.write(f"nsmlib: {message}\n")
+        if _JSON["wanted"]:
+            print(json.dumps({"status": "interrupted", "message": message}))
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
         import os
 

@@ -25,6 +25,7 @@ sparse matrices.
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -33,13 +34,25 @@ import numpy as np
 from nsmlib.bounds import NetworkBounds, compute_bounds
 from nsmlib.design import DesignSpace, InfeasibleDesignError, as_design_space, check_targets
 from nsmlib.errors import DimensionError, InputError
+from nsmlib.heuristics.gradient import gradient_search
 from nsmlib.heuristics.polish import polish
-from nsmlib.heuristics.start import starting_designs
+from nsmlib.heuristics.start import design_rows, repair_designs, starting_designs
 from nsmlib.io import read_network
 from nsmlib.methods import BAB_MAX_INPUTS, BAB_SHARE, METHODS, SolveClock, SolveOptions
 from nsmlib.methods.answer import infeasible
 from nsmlib.methods.enumeration import grid_size
+from nsmlib.methods.interrupt import sigint_stops
 from nsmlib.result import ABS_GAP, InversionResult, TracePoint
+
+SAMPLED_STARTS = 256
+"""Seeded uniform designs whose best is the start of a target that the gradient start had no
+time for (:meth:`InverseProblem.starting_design`)."""
+
+GRADIENT_STEP_COST = 30.0
+"""One step of the gradient start (64 designs, forward and backward) costs about this many
+forward passes of one design; when that exceeds a target's budget (the convolutional
+``metasurface-8cyl``, whose layers the search multiplies densely, under a short time limit),
+the start takes the best sampled design instead (:meth:`InverseProblem.sampled_designs`)."""
 
 if TYPE_CHECKING:  # the formulation (scipy.sparse) loads when a MILP is built
     from nsmlib.formulation.design_rows import InverseMilp
@@ -119,10 +132,24 @@ class InverseProblem:
     @property
     def bounds(self) -> NetworkBounds:
         """Pre-activation bounds on the design space's bound box (computed on first use)."""
+        return self.bounds_within()
+
+    def bounds_within(
+        self, seconds: float | None = None, stop: threading.Event | None = None
+    ) -> NetworkBounds:
+        """:attr:`bounds`, computed (on first use) within ``seconds`` at most: a time-budgeted
+        method (``auto``, ``lp``, ``milp``) gets the smaller of its budget and ``seconds``, and
+        stops early once ``stop`` is set (the neurons left keep sound looser bounds)."""
         if self._bounds is None:
             opts = {}
-            if self._bounds_spec in ("auto", "lp", "milp") and self._bounds_budget is not None:
-                opts["time_budget"] = self._bounds_budget
+            budget = self._bounds_budget
+            if seconds is not None:
+                budget = max(0.0, seconds) if budget is None else min(budget, max(0.0, seconds))
+            if self._bounds_spec in ("auto", "lp", "milp"):
+                if budget is not None:
+                    opts["time_budget"] = max(budget, 1e-3)
+                if stop is not None:
+                    opts["stop"] = stop
             if self._bounds_spec == "milp":
                 opts["space"] = self.space
             lo, up = self.space.bound_box()
@@ -176,12 +203,81 @@ class InverseProblem:
         return grid_size(self.space) if self.space.grid is not None else None
 
     # -- designs --------------------------------------------------------------------------------
-    def starting_design(self, seed: int = 0, budget: float = 2.0, do_polish: bool = True):
+    def starting_design(
+        self,
+        seed: int = 0,
+        budget: float = 2.0,
+        do_polish: bool = True,
+        deadline: float | None = None,
+        stop: threading.Event | None = None,
+    ):
         """Gradient search, polishing and repair; returns ``(xs, objective)`` (``xs`` is
-        ``(k, n)``, or ``None`` when no repaired design satisfies the constraints)."""
-        return starting_designs(
-            self.network, self.targets, self.space, seed=seed, budget=budget, do_polish=do_polish
-        )
+        ``(k, n)``, or ``None`` when no repaired design satisfies the constraints).
+
+        Each target gets ``budget / k`` seconds of gradient search (at least 0.05), then its
+        polish.  With a ``deadline`` (:func:`time.perf_counter`), or once ``stop`` is set, no
+        target's search or polishing piece starts after it: the targets not reached take the
+        best of :data:`SAMPLED_STARTS` seeded designs of the box, all evaluated in one batched
+        forward pass (a matrix of 2,000 targets gets its starts in well under a second instead
+        of 2,000 searches).
+        """
+        if deadline is None and stop is None:
+            return starting_designs(
+                self.network, self.targets, self.space, seed=seed, budget=budget,
+                do_polish=do_polish,
+            )  # fmt: skip
+        until = np.inf if deadline is None else float(deadline)
+        network, space, targets = self.network, self.space, self.targets
+        k = len(targets)
+        per = max(0.05, budget / k)
+        rows = design_rows(space)
+        xs = np.empty((k, network.input_size))
+        probe = time.perf_counter()
+        network.forward(0.5 * (space.lower + space.upper)[None])
+        searching = GRADIENT_STEP_COST * (time.perf_counter() - probe) < per
+        reached = 0
+        for j, t in enumerate(targets):
+            now = time.perf_counter()
+            if now >= until or (stop is not None and stop.is_set()):
+                break
+            if searching:
+                g = gradient_search(
+                    network, t, space.lower, space.upper, seed=seed + j,
+                    time_budget=min(per, until - now), rows=rows,
+                )  # fmt: skip
+                x, value = g.x, g.objective
+            else:  # one gradient step would take longer than the budget: sampled designs
+                x = self.sampled_designs(seed, t[None])[0]
+                value = float(np.abs(network.forward(x[None])[0] - t).sum())
+            if do_polish:
+                p = polish(network, x, t, space.lower, space.upper, rows=rows, deadline=until)
+                if p.objective <= value:
+                    x = p.x
+            xs[j] = x
+            reached += 1
+        if reached < k:
+            xs[reached:] = self.sampled_designs(seed, targets[reached:])
+        late = time.perf_counter() >= until
+        return repair_designs(network, xs, targets, space, do_polish=do_polish and not late)
+
+    def sampled_designs(self, seed: int, targets: np.ndarray | None = None) -> np.ndarray:
+        """For each target (default: all), the best of the box centre and
+        :data:`SAMPLED_STARTS` seeded uniform designs of the design box, ``(k, n)`` (one
+        forward pass; the designs are moved onto the constraints by the caller's repair)."""
+        from nsmlib.bounds.crown import array_net
+
+        targets = self.targets if targets is None else np.atleast_2d(targets)
+        lo, up = self.space.bound_box()
+        rng = np.random.default_rng([int(seed), 7919])
+        U = lo + rng.random((SAMPLED_STARTS, lo.size)) * (up - lo)
+        U[0] = 0.5 * (lo + up)
+        Y = array_net(self.network).forward(U)  # convolutions as sparse products
+        out = np.empty((len(targets), lo.size))
+        chunk = max(1, 2_000_000 // max(1, Y.size))
+        for a in range(0, len(targets), chunk):
+            d = np.abs(Y[None, :, :] - targets[a : a + chunk, None, :]).sum(-1)
+            out[a : a + chunk] = U[np.argmin(d, axis=1)]
+        return out
 
     def given_start(self, start) -> tuple[np.ndarray | None, float]:
         """A user's starting design(s), validated: ``(xs, objective)``, or ``(None, inf)``
@@ -201,8 +297,10 @@ class InverseProblem:
             return xs0, self.objective_of(xs0)
         return None, np.inf
 
-    def polish_all(self, xs: np.ndarray) -> np.ndarray | None:
-        """Polish each design on its piece, keeping unselected inputs at zero."""
+    def polish_all(self, xs: np.ndarray, deadline: float | None = None) -> np.ndarray | None:
+        """Polish each design on its piece, keeping unselected inputs at zero; with a
+        ``deadline`` (:func:`time.perf_counter`) the designs not reached by then stay as
+        they are."""
         out = xs.copy()
         lo, up = self.space.lower.copy(), self.space.upper.copy()
         if self.space.select is not None:
@@ -211,7 +309,9 @@ class InverseProblem:
         for i, v in self.space.fixed.items():
             lo[i] = up[i] = v
         for j, t in enumerate(self.targets):
-            p = polish(self.network, xs[j], t, lo, up, max_pieces=3)
+            if deadline is not None and time.perf_counter() >= deadline:
+                break
+            p = polish(self.network, xs[j], t, lo, up, max_pieces=3, deadline=deadline)
             if p.objective < float(np.abs(self.network.forward(xs[j]) - t).sum()):
                 out[j] = p.x
         return out
@@ -264,7 +364,10 @@ class InverseProblem:
         on_progress
             Called with each :class:`TracePoint` (incumbent or bound change).
         stop
-            Set this event to stop the solve; the best design so far is returned.
+            Set this event to stop the solve; the best design so far is returned with status
+            ``interrupted`` (unless it is certified by then).  In the main thread Ctrl-C
+            (SIGINT) sets it too, while the solve runs (:mod:`nsmlib.methods.interrupt`; a
+            second Ctrl-C raises ``KeyboardInterrupt``).
         hybrid
             Run the neural adjoint beside the MILP (:mod:`nsmlib.methods.hybrid`) and hand every
             design of it that beats the incumbent to HiGHS during the solve; a dict sets its options
@@ -290,7 +393,17 @@ class InverseProblem:
             self.space.check_feasible(time_limit=min(10.0, 0.2 * options.time_limit))
         except InfeasibleDesignError as exc:
             return infeasible(self, clock, exc, options.method)
-        return run(self, options, clock)
+        own_stop = options.stop is None
+        with sigint_stops(options.stop) as stop:  # Ctrl-C: the best design, "interrupted"
+            options.stop = stop
+            try:
+                result = run(self, options, clock)
+            finally:
+                if own_stop:
+                    options.stop = None
+        if stop.is_set() and result.status == "time_limit":
+            result.status = "interrupted"  # stopped by the caller, not by the clock
+        return result
 
     def start(self, on_progress: Callable[[TracePoint], None] | None = None, **options):
         """:meth:`solve` in a background thread: returns a :class:`~nsmlib.methods.run.SolveRun`

@@ -12,6 +12,11 @@ import numpy as np
 
 ABS_GAP = 1e-6
 
+STATUSES = ("optimal", "time_limit", "interrupted", "infeasible", "error")
+"""The values of :attr:`InversionResult.status`: ``interrupted`` is a solve stopped from
+outside (Ctrl-C, a ``stop`` event, an app's Stop button) before it certified, with the best
+design found so far; ``time_limit`` one that ran out of time."""
+
 
 @dataclass
 class TracePoint:
@@ -81,8 +86,9 @@ class InversionResult:
     Attributes
     ----------
     status
-        ``optimal`` (gap within tolerance), ``time_limit``, ``interrupted``, ``infeasible`` or
-        ``error``.
+        ``optimal`` (gap within tolerance), ``time_limit``, ``interrupted`` (stopped from
+        outside: Ctrl-C or a ``stop`` event; the best design so far, its bound and gap),
+        ``infeasible`` or ``error`` (:data:`STATUSES`).
     x
         The best design found (``None`` only if no feasible design exists or none was found).
     prediction
@@ -179,10 +185,11 @@ class InversionResult:
 
     def summary(self) -> str:
         g = "-" if not np.isfinite(self.gap) else f"{100 * self.gap:.3g} %"
+        note = " (stopped: the best design so far)" if self.status == "interrupted" else ""
         return (
-            f"{self.status}: objective {self.objective:.6g}, bound {self.bound:.6g}, gap {g}, "
-            f"{self.seconds:.2f} s, {self.binaries} binaries"
+            f"{self.status}{note}: objective {self.objective:.6g}, bound {self.bound:.6g}, "
+            f"gap {g}, {self.seconds:.2f} s, {self.binaries} binaries"
         )
 
 
-__all__ = ["ABS_GAP", "InversionResult", "TracePoint", "relative_gap"]
+__all__ = ["ABS_GAP", "STATUSES", "InversionResult", "TracePoint", "relative_gap"]

@@ -45,7 +45,9 @@ points, and the MILP gets integer columns :math:`x_i = \underline x_i + s_i k_i`
 
 from __future__ import annotations
 
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -59,6 +61,7 @@ from nsmlib.design import DesignSpace, check_targets
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.formulation.matrix import build_milp
 from nsmlib.io import read_network
+from nsmlib.methods.interrupt import sigint_stops
 from nsmlib.result import TracePoint, relative_gap
 from nsmlib.solvers.highs import solve_highs
 
@@ -250,6 +253,8 @@ def _solve_milp(net, t, box: _Box, start: np.ndarray, opts: dict, deadline: floa
     budget = {"time_budget": min(5.0, 0.25 * max(deadline - t0, 0.1))}
     if opts["bounds"] in ("auto", "lp"):
         budget["outputs"] = True
+    if opts.get("stop") is not None and opts["bounds"] in ("auto", "lp", "milp"):
+        budget["stop"] = opts["stop"]
     b = compute_bounds(net, box.lower, box.upper, opts["bounds"], cache=False, **budget)
     m = build_milp(net, b, target=t)
     y_lo, y_up = b.lower[-1] - t, b.upper[-1] - t
@@ -287,8 +292,11 @@ def _solve_milp(net, t, box: _Box, start: np.ndarray, opts: dict, deadline: floa
         threads=opts["threads"],
         mip_gap=opts["mip_gap"],
         start=x_start,
-        on_progress=lambda pt: trace.append(
-            TracePoint(pt.seconds + offset, -pt.incumbent, -pt.bound, pt.source, pt.nodes)
+        stop=opts.get("stop"),
+        on_progress=lambda pt: _record(
+            trace,
+            TracePoint(pt.seconds + offset, -pt.incumbent, -pt.bound, pt.source, pt.nodes),
+            opts,
         ),
     )
     x = None if out.values is None else box.snap(out.values[m.x_cols])
@@ -296,9 +304,23 @@ def _solve_milp(net, t, box: _Box, start: np.ndarray, opts: dict, deadline: floa
     return _Part("milp", out.status, x, bound, int(integ.sum()), trace, 0, out.message)
 
 
+def _record(trace: list[TracePoint], pt: TracePoint, opts: dict) -> None:
+    """Keep a progress event and pass it to the caller's ``on_progress`` (whose failure never
+    breaks the search)."""
+    trace.append(pt)
+    listener = opts.get("on_progress")
+    if listener is not None:
+        try:
+            listener(pt)
+        except Exception:
+            pass
+
+
 def _solve_bab(net, t, box: _Box, start: np.ndarray, opts: dict, deadline: float) -> _Part:
     """The input-splitting search :func:`nsmlib.bab.worst.worst_bab` on ``box``."""
     t0 = time.perf_counter()
+    offset = t0 - opts["t0"]
+    live: list[TracePoint] = []
     r = worst_bab(
         net,
         t,
@@ -312,8 +334,11 @@ def _solve_bab(net, t, box: _Box, start: np.ndarray, opts: dict, deadline: float
         seed=opts["seed"],
         starts=start[None],
         ascent_starts=0,
+        stop=opts.get("stop"),
+        on_progress=lambda p: _record(
+            live, TracePoint(p.seconds + offset, p.incumbent, p.bound, p.source, p.nodes), opts
+        ),
     )
-    offset = t0 - opts["t0"]
     trace = [
         TracePoint(p.seconds + offset, p.incumbent, p.bound, p.source, p.nodes) for p in r.trace
     ]
@@ -335,6 +360,8 @@ def worst_case(
     method: str = "auto",
     grid=None,
     relative: bool = False,
+    stop: threading.Event | None = None,
+    on_progress: Callable[[TracePoint], None] | None = None,
 ) -> RobustnessResult:
     r"""The provably worst L1 deviation from ``target`` within ``eps`` of ``design``.
 
@@ -369,6 +396,13 @@ def worst_case(
     relative
         ``eps`` is a fraction of each input's range: the box is
         :math:`\hat x \pm \epsilon (\overline x - \underline x)` (inputs in different units).
+    stop
+        Set this event to stop the search: the worst design found so far comes back with its
+        bound and status ``interrupted`` (unless certified by then).  In the main thread
+        Ctrl-C (SIGINT) sets it too (:mod:`nsmlib.methods.interrupt`).
+    on_progress
+        Called with each :class:`~nsmlib.result.TracePoint` (worst design found, bound) as
+        the searches run, seconds from the call's start.
     """
     t0 = time.perf_counter()
     deadline = t0 + validate.time_limit(time_limit, "time limit")
@@ -385,20 +419,25 @@ def worst_case(
         "bounds": bounds,
         "seed": seed,
         "t0": t0,
+        "on_progress": on_progress,
     }
     free = int(np.sum(box.upper > box.lower))
     chosen = method if method != "auto" else ("bab" if free <= BAB_MAX_INPUTS else "milp")
-    start = _start(net, t, x0, box, seed, t0 + 0.1 * (deadline - t0))
-    if chosen == "milp":
-        parts = [_solve_milp(net, t, box, start, opts, deadline)]
-    elif method == "bab":
-        parts = [_solve_bab(net, t, box, start, opts, deadline)]
-    else:
-        share = time.perf_counter() + BAB_SHARE * (deadline - time.perf_counter())
-        parts = [_solve_bab(net, t, box, start, opts, share)]
-        if parts[0].status != "optimal":
-            parts.append(_solve_milp(net, t, box, parts[0].x, opts, deadline))
+    with sigint_stops(stop) as event:  # Ctrl-C: the worst design so far, "interrupted"
+        opts["stop"] = event
+        start = _start(net, t, x0, box, seed, t0 + 0.1 * (deadline - t0))
+        if chosen == "milp":
+            parts = [_solve_milp(net, t, box, start, opts, deadline)]
+        elif method == "bab":
+            parts = [_solve_bab(net, t, box, start, opts, deadline)]
+        else:
+            share = time.perf_counter() + BAB_SHARE * (deadline - time.perf_counter())
+            parts = [_solve_bab(net, t, box, start, opts, share)]
+            if parts[0].status != "optimal" and not event.is_set():
+                parts.append(_solve_milp(net, t, box, parts[0].x, opts, deadline))
     res = _combine(net, t, x0, eps, start, parts, opts["mip_gap"], note, t0)
+    if event.is_set() and res.status == "time_limit":
+        res.status = "interrupted"  # stopped by the caller, not by the clock
     res.relative = bool(relative)
     return res
 

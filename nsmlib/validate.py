@@ -127,3 +127,96 @@ def grid_steps(values, name: str = "grid") -> list[int]:
             )
         out.append(int(k))
     return out
+
+
+VALUE_MAX = 1e6
+"""Largest magnitude of a target entry, a box bound or a fixed sum.
+
+The big-M rows of the MILP scale with the box: HiGHS's integrality tolerance (1e-6) times a
+big-M of the box's size is how far a relaxed ReLU may drift, about 1 at this limit.  Beyond it
+(measured: a 2-6-6-3 net on ``[-1e7, 1e7]``) HiGHS no longer certifies even tiny nets within
+seconds, at 1e15 it rejects the model, and it reads 1e20 as infinite.  Every shipped surrogate's
+box lies within ``[0, 70]`` and its outputs are of order 1: the limit is far beyond any physical
+design."""
+
+SEED_LIMIT = 2**32
+"""Seeds are whole numbers in ``[0, 2**32)``, the range every random generator nsmlib uses
+accepts."""
+
+
+def magnitude(value, name: str):
+    """A finite number, or array of numbers, each of magnitude at most :data:`VALUE_MAX`.
+
+    Returns a float for a scalar, a float64 array otherwise; the message names ``name``, the
+    first offending value and the limit."""
+    import numpy as np
+
+    if np.ndim(value) == 0:
+        v = _number(value, name)
+        if not math.isfinite(v):
+            raise InputError(f"{name} must be a finite number, got {value!r}")
+        if abs(v) > VALUE_MAX:
+            raise InputError(
+                f"{name}: {v:g} is too large to solve (|value| must be at most {VALUE_MAX:g})"
+            )
+        return v
+    arr = np.asarray(value, dtype=np.float64)
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} holds NaN or infinite values")
+    big = np.flatnonzero(np.abs(arr) > VALUE_MAX)
+    if big.size:
+        v = float(arr.reshape(-1)[big[0]])
+        flat = arr.reshape(-1)
+        where = f" (entry {int(big[0])})" if np.any(flat != flat[0]) else ""
+        raise InputError(
+            f"{name}: {v:g}{where} is too large to solve (|value| must be at most {VALUE_MAX:g})"
+        )
+    return arr
+
+
+def seed(value, name: str = "seed") -> int:
+    """A random seed: a whole number in ``[0, 2**32)``."""
+    v = _integer(value, name)
+    if not 0 <= v < SEED_LIMIT:
+        raise InputError(f"{name} must be a whole number from 0 to 2**32 - 1, got {value!r}")
+    return v
+
+
+_SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
+_HOST = r"(?:[A-Za-z0-9_](?:[A-Za-z0-9_.-]*[A-Za-z0-9_])?|\[[0-9A-Fa-f:.]+\])"
+
+
+def scheduler(address, name: str = "scheduler") -> str | None:
+    """A Dask scheduler address: ``tcp://host:port`` (also ``tls://``, ``ucx://``, ``ws://``,
+    ``wss://``), ``inproc://...`` or ``host:port`` (read as ``tcp://``).
+
+    ``None`` stays ``None`` (no scheduler: a local cluster).  Nothing is connected to: this
+    checks the form only, so that a typo is bad input before any cluster starts."""
+    import re
+
+    if address is None:
+        return None
+    if not isinstance(address, str):
+        raise InputError(f"{name} must be an address such as tcp://host:8786, got {address!r}")
+    text = address.strip()
+    hint = "give an address such as tcp://host:8786 or host:8786"
+    if not text:
+        raise InputError(f"{name} is empty; {hint}")
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "", text
+    elif scheme.lower() not in _SCHEMES:
+        raise InputError(
+            f"{name} {address!r} has the unknown protocol {scheme!r} "
+            f"(Dask speaks {', '.join(_SCHEMES)}); {hint}"
+        )
+    if scheme.lower() == "inproc":
+        if not re.fullmatch(r"[^\s/]+(?:/[^\s/]+)*", rest):
+            raise InputError(f"{name} {address!r} is not an inproc:// address")
+        return text
+    m = re.fullmatch(_HOST + r":(\d{1,5})", rest)  # Dask needs the port
+    if m is None:
+        raise InputError(f"{name} {address!r} is not a scheduler address; {hint}")
+    if not 1 <= int(m.group(1)) <= 65535:
+        raise InputError(f"{name} {address!r} has port {m.group(1)}, outside 1 .. 65535")
+    return text

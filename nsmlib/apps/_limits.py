@@ -70,6 +70,20 @@ def clamp_time(seconds: float) -> float:
     return min(value, cap)
 
 
+CHART_BOUNDS_MIN_S = 0.05
+"""Seconds that must be left of a solve's time limit for App 1 to compute the bounds its chart
+shows after a solve that needed none (the branch-and-bound, enumeration); with less the chart
+goes without them."""
+
+
+def time_left(started: float, limit: float) -> float:
+    """Seconds left of a ``limit`` that began at ``started`` (:func:`time.perf_counter`),
+    never negative: whatever a served solve does after its method returned (the bounds its
+    chart shows, say) fits in it, so the kernel's whole solve stays within the clamped
+    limit."""
+    return max(0.0, float(limit) - (time.perf_counter() - started))
+
+
 def clamp_threads(threads: int | None) -> int | None:
     """One thread per visitor when served, else ``threads`` as given."""
     return 1 if served() else threads

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import html
+import time
 from typing import Any
 
 import ipywidgets as w
@@ -30,7 +31,7 @@ from nsmlib import surrogates
 from nsmlib.apps._bounds_view import BoundsView
 from nsmlib.apps._export import ExportBar
 from nsmlib.apps._figure import AppBox, Dashboard
-from nsmlib.apps._limits import clamp_threads, clamp_time
+from nsmlib.apps._limits import CHART_BOUNDS_MIN_S, clamp_threads, clamp_time, time_left
 from nsmlib.apps._presets import CUSTOM, LABELS, SurrogatePicker
 from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html
 from nsmlib.apps._settings import DEFAULT_TIME_LIMIT, REFRESH_S, Part, _row, design_table
@@ -334,6 +335,7 @@ class InversionApp(traitlets.HasTraits):
         method, (constraints, rounding) = self.bounds_method, self.constraints()
 
         def solve(**run: Any) -> InversionResult:
+            started = time.perf_counter()  # the whole solve, bounds included, fits the limit
             # built in the solve's thread, so that a failure shows in the status line
             problem = InverseProblem(
                 s.network, target, s.lower, s.upper, bounds=method, **constraints
@@ -343,9 +345,11 @@ class InversionApp(traitlets.HasTraits):
             # ReLU); ``auto`` lets the portfolio pick (the branch-and-bound brings its own)
             chosen = {} if method == "auto" else {"method": "milp"}
             res = problem.solve(**opts, **chosen, **run)
-            if problem.bounds_pending:  # enumeration needs none; the chart shows them anyway
-                problem.bounds_budget_default(min(5.0, opts["time_limit"] / 4))
-            _ = problem.bounds
+            left = time_left(started, opts["time_limit"])
+            if problem.bounds_pending and left > CHART_BOUNDS_MIN_S:
+                # enumeration and the branch-and-bound need none; the chart shows them anyway,
+                # within what is left of the limit (without time left it goes without)
+                problem.bounds_within(min(5.0, opts["time_limit"] / 4, left), run.get("stop"))
             return rounded_result(res, s) if rounding else res
 
         self._limit = opts["time_limit"]

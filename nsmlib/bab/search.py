@@ -129,6 +129,11 @@ class Search:
         self.incumbent = np.inf
         self.x: np.ndarray | None = None
         self.nodes = 0
+        self.started = False
+        self.root_unstable: list[int] | None = None
+        self.polish_until = np.inf
+        """No polishing LP of an incumbent starts after this :func:`time.perf_counter` time
+        (the search's own deadline, set by :func:`~nsmlib.bab.solver.branch_and_bound`)."""
         self._ids = itertools.count()
         self._tick = itertools.count()
 
@@ -137,7 +142,10 @@ class Search:
         return max(self.abs_gap, self.mip_gap * abs(self.incumbent))
 
     def bound(self) -> float:
-        """Certified lower bound: least bound over open and closed leaves, and the incumbent."""
+        """Certified lower bound: least bound over open and closed leaves, and the incumbent
+        (0 before :meth:`start`: a target the time limit left unsearched)."""
+        if not self.started:
+            return 0.0
         b = min(self.closed_min, self.incumbent)
         if self.heap:
             b = min(b, self.heap[0][0])
@@ -145,7 +153,7 @@ class Search:
 
     def certified(self) -> bool:
         """Gap within tolerance, or nothing left open (every leaf closed by bound or exactly)."""
-        if not np.isfinite(self.incumbent):
+        if not np.isfinite(self.incumbent) or not self.started:
             return False
         return not self.heap or self.incumbent - self.bound() <= self.tol()
 
@@ -217,7 +225,8 @@ class Search:
         if do_polish and (~self.grid & (self.upper > self.lower)).any():
             lo = np.where(self.grid, x, self.lower)
             up = np.where(self.grid, x, self.upper)
-            res = polish(self.network, x, self.t, lo, up, rows=self.rows)
+            until = None if not np.isfinite(self.polish_until) else self.polish_until
+            res = polish(self.network, x, self.t, lo, up, rows=self.rows, deadline=until)
             if res.objective < value:
                 xp = np.clip(res.x, lo, up)
                 vp = float(self.objective(xp[None])[0])
@@ -227,9 +236,11 @@ class Search:
         return True
 
     # -- the search -------------------------------------------------------------------------
-    def start(self, starts: list[np.ndarray]) -> None:
+    def start(self, starts: list[np.ndarray], polished: bool = False) -> None:
         """Root node, seeded incumbents (the box centre, any given designs and ``samples``
-        seeded uniform designs of the box)."""
+        seeded uniform designs of the box); ``polished`` says the given designs were
+        polished already (a given design that is the best is then not polished again)."""
+        self.started = True
         lo, up, ok = self.tighten(self.lower[None], self.upper[None])
         cands = [self.snap(((lo + up) / 2), lo, up)]
         if ok[0] and (up > lo).any() and self.samples > 0:
@@ -242,7 +253,8 @@ class Search:
         vals = self.objective(X)
         i = int(np.argmin(vals))
         if np.isfinite(vals[i]):
-            self.offer(X[i], float(vals[i]))
+            given = i >= len(X) - len(starts)
+            self.offer(X[i], float(vals[i]), do_polish=not (polished and given))
         root = self.new_node(-1, 0, lo[0].copy(), up[0].copy())
         if not ok[0]:
             root.bound = np.inf
@@ -396,6 +408,11 @@ class Search:
         if any(info is not None and "phase" in info for info in infos):
             phases = [np.stack([self._phase(info)[k] for info in infos]) for k in range(n_relu)]
         lb = layer_bounds(self.net, lo, up, prior=prior, design_rows=self.trows, phases=phases)
+        if self.root_unstable is None and B == 1 and nodes[0].depth == 0:
+            self.root_unstable = [
+                int(((lo_k < 0) & (up_k > 0)).sum())
+                for lo_k, up_k in zip(lb.lower[: lb.n_relu], lb.upper[: lb.n_relu], strict=True)
+            ]
         centre = self.snap(0.5 * (lo + up), lo, up)
         if all(info is not None for info in infos):
             s0 = np.stack([info["s"] for info in infos])
@@ -486,3 +503,45 @@ class Search:
 
     def open_nodes(self) -> list[Node]:
         return [n for n, _ in self.open.values()]
+
+
+def seed_incumbents(searches: list[Search], starts: list[list[np.ndarray]], seed: int) -> None:
+    """First incumbents for many searches of one box at once, before any of them starts: the
+    box centre and :data:`ROOT_SAMPLES` seeded designs of the box go through one batched
+    forward pass, each target takes the best of them, and each target's given starts are
+    evaluated in one more pass.  A target that the time limit leaves unsearched still has a
+    design (its bound stays 0); :meth:`Search.start` improves on it when the target's turn
+    comes."""
+    if not searches:
+        return
+    s0 = searches[0]
+    lo, up, ok = s0.tighten(s0.lower[None], s0.upper[None])
+    if not ok[0]:
+        return
+    cands = [s0.snap((lo + up) / 2, lo, up)]
+    if (up > lo).any() and s0.samples > 0:
+        rng = np.random.default_rng([int(seed), 104729])
+        U = lo + rng.random((s0.samples, lo.shape[1])) * (up - lo)
+        cands.append(s0.snap(U, np.broadcast_to(lo, U.shape), np.broadcast_to(up, U.shape)))
+    X = np.vstack(cands)
+    Y = s0.net.forward(X)
+    feasible = np.ones(len(X), dtype=bool) if s0.rows is None else s0.rows.feasible(X)
+    T = np.stack([s.t for s in searches])
+    chunk = max(1, 4_000_000 // max(1, Y.size))
+    for a in range(0, len(searches), chunk):
+        d = np.abs(Y[None, :, :] - T[a : a + chunk, None, :]).sum(-1)
+        d[:, ~feasible] = np.inf
+        best = np.argmin(d, axis=1)
+        for j, i in enumerate(best):
+            if np.isfinite(d[j, i]):
+                searches[a + j].offer(X[i], float(d[j, i]), do_polish=False)
+    given = [(j, x) for j, xs in enumerate(starts) for x in xs]
+    if given:
+        G = np.stack([np.asarray(x, dtype=np.float64) for _, x in given])
+        G = s0.snap(G, np.broadcast_to(lo, G.shape), np.broadcast_to(up, G.shape))
+        vals = np.abs(s0.net.forward(G) - T[[j for j, _ in given]]).sum(-1)
+        if s0.rows is not None:
+            vals = np.where(s0.rows.feasible(G), vals, np.inf)
+        for (j, _), x, v in zip(given, G, vals, strict=True):
+            if np.isfinite(v):
+                searches[j].offer(x, float(v), do_polish=False)

@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nsmlib.bab.reduce import eliminate
-from nsmlib.bab.search import ROOT_SAMPLES, SPLITS, Search
+from nsmlib.bab.search import ROOT_SAMPLES, SPLITS, Search, seed_incumbents
 from nsmlib.bab.threads import blas_threads
 from nsmlib.bab.tree import Tree, stop_status
-from nsmlib.bounds.crown import ArrayNet
+from nsmlib.bounds.crown import array_net
 from nsmlib.design import DesignSpace, InfeasibleDesignError, check_targets
 from nsmlib.design.rows import LinearRows
 from nsmlib.errors import DimensionError, InputError
@@ -74,6 +74,9 @@ class BabResult:
     tree: Tree | None = None
     message: str = ""
     outputs: np.ndarray | None = None
+    root_unstable: list[int] | None = None
+    """Unstable ReLUs per hidden layer under the root box's CROWN bounds (``None`` when the
+    root was not bounded: enumerated, or never reached)."""
 
     @property
     def certified(self) -> bool:
@@ -123,6 +126,7 @@ def branch_and_bound(
     split: str = "auto",
     samples: int = ROOT_SAMPLES,
     stall_after: float | None = None,
+    polished_start: bool = False,
 ) -> BabResult:
     r"""Certified :math:`\min_{x \in \mathcal X} \|F(x) - t\|_1` by branch-and-bound over
     input boxes and ReLU phases with CROWN bounds (see :mod:`nsmlib.bab`).
@@ -176,6 +180,10 @@ def branch_and_bound(
         Stop (status ``time_limit``, reason ``stalled``) when the summed bound is still 0 after
         this many seconds: the portfolio of :mod:`nsmlib.methods.auto` then hands over to the
         MILP early.
+    polished_start
+        The ``start`` designs were polished on their linear pieces already (a start that is
+        a target's best first design is not polished again: on a convolutional net each
+        polishing LP costs about half a second).
     """
     if split not in SPLITS:
         raise InputError(f"split must be one of {SPLITS}, got {split!r}")
@@ -213,7 +221,7 @@ def branch_and_bound(
         if tree is not None:
             tree.inputs = [int(i) for i in reduction.keep]
     with blas_threads(threads):
-        net = ArrayNet(inner_net)
+        net = array_net(inner_net)
         searches = [
             Search(
                 net,
@@ -238,12 +246,20 @@ def branch_and_bound(
         trace: list[TracePoint] = []
         last = [np.inf, -np.inf]
 
-        def totals() -> tuple[float, float, int]:
-            inc = float(sum(s.incumbent for s in searches))
-            bnd = float(sum(s.bound() for s in searches))
-            return inc, bnd, int(sum(s.nodes for s in searches))
+        # each target's incumbent, bound and nodes, refreshed for the target that moved (a
+        # sum over every search after each step would cost k^2 with thousands of targets)
+        per = np.zeros((3, k))
 
-        def report(source: str = "bab") -> None:
+        def refresh(j: int | None = None) -> None:
+            for i in range(k) if j is None else (j,):
+                srch = searches[i]
+                per[0, i], per[1, i], per[2, i] = srch.incumbent, srch.bound(), srch.nodes
+
+        def totals() -> tuple[float, float, int]:
+            return float(per[0].sum()), float(per[1].sum()), int(per[2].sum())
+
+        def report(source: str = "bab", j: int | None = None) -> None:
+            refresh(j)
             inc, bnd, nodes = totals()
             if inc < last[0] or bnd > last[1]:
                 last[0], last[1] = min(inc, last[0]), max(bnd, last[1])
@@ -271,13 +287,26 @@ def branch_and_bound(
             if took:
                 report("adjoint")
 
-        for j, s in enumerate(searches):
-            s.start(starts[j])
+        if k > 1:  # every target has a design before the first one's turn
+            seed_incumbents(searches, starts, seed)
+        else:
+            searches[0].polish_until = deadline
+            searches[0].start(starts[0], polished_start)
         report()
         reason = ""
         for j, s in enumerate(searches):
             now = time.perf_counter()
             my_deadline = now + (deadline - now) / (k - j)
+            if not s.started:
+                if stop is not None and stop.is_set():
+                    reason = "stopped"
+                    break
+                if now >= deadline:
+                    reason = "time limit"
+                    break
+                s.polish_until = my_deadline
+                s.start(starts[j], polished_start)
+                report(j=j)
             while s.heap and not s.certified():
                 now = time.perf_counter()
                 if stop is not None and stop.is_set():
@@ -296,7 +325,7 @@ def branch_and_bound(
                 if inject is not None:
                     take_injected()
                 s.step(my_deadline)
-                report()
+                report(j=j)
             if reason:
                 break
         report()
@@ -308,9 +337,15 @@ def _result(network, T, searches, tree, trace, reason, abs_gap, t0, net, reducti
         for node in s.open_nodes():
             node.status = "open"
     if any(s.x is None for s in searches):
+        if all(s.started for s in searches) or reason not in ("stopped", "time limit"):
+            status, message = "infeasible", "no design was found"
+        else:  # targets left unsearched by the clock or a stop, without a sampled design
+            status, message = stop_status(False, reason)
+            message = f"{message}; some targets have no design yet"
         return BabResult(
-            "infeasible", None, np.inf, 0.0, np.inf, 0, time.perf_counter() - t0, trace, tree,
-            "no design was found",
+            status, None, np.inf, 0.0, np.inf, int(sum(s.nodes for s in searches)),
+            time.perf_counter() - t0, trace, tree, message,
+            root_unstable=_root_counts(searches),
         )  # fmt: skip
     X = np.stack([s.x for s in searches])
     outputs = net.forward(X)  # the search's own outputs (over the reduced inputs, if any)
@@ -331,7 +366,13 @@ def _result(network, T, searches, tree, trace, reason, abs_gap, t0, net, reducti
         tree,
         message,
         outputs,
+        _root_counts(searches),
     )
+
+
+def _root_counts(searches) -> list[int] | None:
+    """Unstable ReLUs per layer at the root box (the first search that bounded it)."""
+    return next((s.root_unstable for s in searches if s.root_unstable is not None), None)
 
 
 def solve_box(network, target, lower=0.0, upper=1.0, **kw) -> BabResult:

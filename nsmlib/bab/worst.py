@@ -74,7 +74,7 @@ import numpy as np
 from nsmlib.bab.threads import blas_threads
 from nsmlib.bab.tree import stop_status
 from nsmlib.bab.worst_bounds import node_bounds
-from nsmlib.bounds.crown import ArrayNet
+from nsmlib.bounds.crown import array_net
 from nsmlib.design import check_targets
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.heuristics.adam import Adam
@@ -260,7 +260,7 @@ class _WorstSearch:
     """Best-first search state: a max-heap of open boxes keyed by their upper bounds."""
 
     def __init__(self, network, t, grid: Grid, *, mip_gap, abs_gap, batch, t0) -> None:
-        self.network, self.net = network, ArrayNet(network)
+        self.network, self.net = network, array_net(network)
         self.t = t
         self.grid = grid
         self.mip_gap, self.abs_gap, self.batch, self.t0 = mip_gap, abs_gap, batch, t0

@@ -42,11 +42,27 @@ def crown_bounds(network, lower, upper, **kw) -> NetworkBounds:
 
 
 def auto_bounds(network, lower, upper, time_budget: float | None = None, **kw) -> NetworkBounds:
-    start = crown_bounds(network, lower, upper)
+    """CROWN, then LP tightening from it; ``time_budget`` (default :data:`AUTO_BUDGET`)
+    covers both: CROWN's layers past it get interval bounds, and the LPs get what is left."""
+    import time
+
+    t0 = time.perf_counter()
+    budget = time_budget or AUTO_BUDGET
+    start = crown_bounds(network, lower, upper, time_budget=budget)
     kw.pop("start", None)
-    b = lp_bounds(network, lower, upper, time_budget=time_budget or AUTO_BUDGET, start=start, **kw)
+    left = budget - (time.perf_counter() - t0)
+    stop = kw.get("stop")
+    if left <= 0.0 or (stop is not None and stop.is_set()):  # no LP fits: CROWN's bounds
+        start.method, start.info = "auto", {"lps": 0, "stabilised": 0, "complete": False}
+        start.info["crown_seconds"] = round(start.seconds, 3)
+        start.seconds = time.perf_counter() - t0
+        return start
+    b = lp_bounds(network, lower, upper, time_budget=left, start=start, **kw)
     b.method = "auto"
+    b.seconds = time.perf_counter() - t0
     b.info["crown_seconds"] = round(start.seconds, 3)
+    if not start.info.get("complete", True):
+        b.info["complete"] = False
     return b
 
 

@@ -48,7 +48,7 @@ def bounds_key(network, lower, upper, method: str, options: dict) -> str:
     lo, up = check_box(network, lower, upper)
     h.update(lo.tobytes())
     h.update(up.tobytes())
-    opts = {k: v for k, v in options.items() if k not in ("space", "progress", "client")}
+    opts = {k: v for k, v in options.items() if k not in ("space", "progress", "client", "stop")}
     meta = {"method": method, "options": opts, "space": _space_key(options.get("space"))}
     h.update(json.dumps(meta, sort_keys=True, default=str).encode())
     return h.hexdigest()[:32]

@@ -31,7 +31,10 @@ box); the branch-and-bound (:mod:`nsmlib.bab`) calls :func:`layer_bounds` on bat
 
 from __future__ import annotations
 
+import threading
 import time
+import weakref
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +59,22 @@ def _keep(w: np.ndarray):
     return np.ascontiguousarray(w)
 
 
+def _signed(a, keep):
+    """The positive (``keep=np.maximum``) or negative part of a sparse array, still sparse
+    (what ``_keep(np.maximum(w, 0))`` gives, without a dense copy)."""
+    part = a.copy()
+    part.data = keep(part.data, 0.0)
+    part.eliminate_zeros()
+    return part
+
+
+def _stacked(a):
+    """``[a; -a]`` of a sparse array, as CSR."""
+    from scipy.sparse import csr_array, vstack
+
+    return csr_array(vstack([a, -a], format="csr"))
+
+
 def dense(a) -> np.ndarray:
     """``a`` as a numpy array (rows of a sparse layer, where a product needs them dense)."""
     return a.toarray() if hasattr(a, "toarray") else a
@@ -68,15 +87,23 @@ class ArrayNet:
     take."""
 
     def __init__(self, network) -> None:
-        self.network = network
+        self._network = network
         W = [np.asarray(layer.weight, dtype=DTYPE) for layer in network.layers]
         self.W = [_keep(w) for w in W]
         self.b = [np.ascontiguousarray(layer.bias, dtype=DTYPE) for layer in network.layers]
-        self.WT = [_keep(w.T) for w in W]
-        self.WpT = [_keep(np.maximum(w, 0.0).T) for w in W]
-        self.WnT = [_keep(np.minimum(w, 0.0).T) for w in W]
-        # rows W^k and -W^k stacked: one backward pass gives lower and upper bounds of z^k
-        self.W2 = [_keep(np.concatenate([w, -w], 0)) for w in W]
+        self.WT, self.WpT, self.WnT, self.W2 = [], [], [], []
+        for w, kept in zip(W, self.W, strict=True):
+            if isinstance(kept, np.ndarray):
+                self.WT.append(_keep(w.T))
+                self.WpT.append(_keep(np.maximum(w, 0.0).T))
+                self.WnT.append(_keep(np.minimum(w, 0.0).T))
+                # rows W^k and -W^k stacked: one backward pass gives lower and upper bounds
+                self.W2.append(_keep(np.concatenate([w, -w], 0)))
+            else:  # sparse: every copy has at most its nonzeros, so it stays sparse too
+                self.WT.append(kept.T.tocsr())
+                self.WpT.append(_signed(kept, np.maximum).T.tocsr())
+                self.WnT.append(_signed(kept, np.minimum).T.tocsr())
+                self.W2.append(_stacked(kept))
         self.b2 = [np.concatenate([b, -b], 0) for b in self.b]
         # [W | b] of dense layers: one product gives a backward step's coefficients and constant
         self.Wb = [
@@ -85,6 +112,13 @@ class ArrayNet:
             else None
             for w, b in zip(self.W, self.b, strict=True)
         ]
+
+    @property
+    def network(self):
+        """The :class:`~nsmlib.network.NetworkDefinition` these arrays hold (a cached one,
+        :func:`array_net`, refers to it weakly)."""
+        n = self._network
+        return n() if isinstance(n, weakref.ref) else n
 
     @property
     def num_layers(self) -> int:
@@ -99,6 +133,37 @@ class ArrayNet:
             if i < last:
                 np.maximum(v, 0.0, out=v)
         return v
+
+
+_CACHE: OrderedDict[int, tuple[weakref.ref, ArrayNet]] = OrderedDict()
+CACHE_SIZE = 4
+"""Networks whose :class:`ArrayNet` :func:`array_net` keeps (the most recently used)."""
+_CACHE_LOCK = threading.Lock()
+
+
+def array_net(network) -> ArrayNet:
+    """The :class:`ArrayNet` of ``network``, built once per network object and reused (the
+    solve's bounds, its branch-and-bound and the result's root count share it: on the
+    convolutional ``metasurface-8cyl`` each build costs 0.3-0.6 s).  The cache holds the network
+    weakly and at most :data:`CACHE_SIZE` of them."""
+    key = id(network)
+    with _CACHE_LOCK:
+        hit = _CACHE.get(key)
+        if hit is not None and hit[0]() is network:
+            _CACHE.move_to_end(key)
+            return hit[1]
+    net = ArrayNet(network)
+    try:
+        ref = weakref.ref(network)
+    except TypeError:  # an object without weak references: not cached
+        return net
+    net._network = ref
+    with _CACHE_LOCK:
+        _CACHE[key] = (ref, net)
+        _CACHE.move_to_end(key)
+        while len(_CACHE) > CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return net
 
 
 def _bmv(lam: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -334,6 +399,7 @@ def layer_bounds(
     crown: bool = True,
     design_rows: ArrayRows | None = None,
     phases: list[np.ndarray] | None = None,
+    deadline: float | None = None,
 ) -> LayerBounds:
     r"""CROWN bounds of every ReLU layer's pre-activation on each box, intersected with interval
     bounds (and with ``prior`` bounds, valid on enclosing boxes).
@@ -357,6 +423,9 @@ def layer_bounds(
         :math:`\max(l_i, 0)`, the neuron the identity), ``-1`` to :math:`z_i \le 0` (upper
         bound :math:`\min(u_i, 0)`, the neuron zero), ``0`` leaves it free.  The bounds then
         hold on the box's points where the phases hold.
+    deadline
+        A :func:`time.perf_counter` time after which the remaining layers get interval
+        bounds only (sound, looser; the bounds of a solve's time-limited bound phase).
     """
     xl = np.asarray(xl, dtype=DTYPE)
     xu = np.asarray(xu, dtype=DTYPE)
@@ -392,6 +461,8 @@ def layer_bounds(
             # so that a box's bounds do not depend on the other boxes of its batch
             need = (lo < 0) & (up > 0) if k < n_layers - 1 else np.ones(lo.shape, dtype=bool)
             rows = np.flatnonzero(need.any(0))
+            if deadline is not None and crown and time.perf_counter() >= deadline:
+                crown = False  # out of time: interval bounds from here on
             if crown and rows.size:
                 m = net.W[k].shape[0]
                 r = rows.size
@@ -419,11 +490,19 @@ def layer_bounds(
     return LayerBounds(lows, ups, n_layers - 1, int(B), empty if phases is not None else None)
 
 
-def crown_bounds(network, lower, upper, **_) -> NetworkBounds:
-    """Sound pre-activation bounds of every layer (the output included) by CROWN."""
+def crown_bounds(network, lower, upper, time_budget: float | None = None, **_) -> NetworkBounds:
+    """Sound pre-activation bounds of every layer (the output included) by CROWN; with a
+    ``time_budget`` (seconds), the layers reached after it get interval bounds only
+    (``info["complete"]`` says whether every layer got CROWN's)."""
     t0 = time.perf_counter()
     lo, up = check_box(network, lower, upper)
-    b = layer_bounds(ArrayNet(network), lo[None], up[None], output=True)
+    deadline = None if time_budget is None else t0 + float(time_budget)
+    net = array_net(network)
+    b = layer_bounds(net, lo[None], up[None], output=True, deadline=deadline)
+    complete = deadline is None or time.perf_counter() < deadline
     lows = [np.array(t[0], dtype=np.float64) for t in b.lower]
     ups = [np.array(t[0], dtype=np.float64) for t in b.upper]
-    return NetworkBounds(lows, ups, lo, up, method="crown", seconds=time.perf_counter() - t0)
+    return NetworkBounds(
+        lows, ups, lo, up, method="crown", seconds=time.perf_counter() - t0,
+        info={"complete": bool(complete)},
+    )  # fmt: skip

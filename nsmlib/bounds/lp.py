@@ -53,10 +53,12 @@ def _lp_solver(milp):
     return h
 
 
-def _optimum(h, cost: np.ndarray, idx: np.ndarray) -> float | None:
+def _optimum(h, cost: np.ndarray, idx: np.ndarray, seconds: float | None = None) -> float | None:
     import highspy
 
     h.changeColsCost(idx.size, idx.astype(np.int32), cost)
+    if seconds is not None:  # an LP cut short keeps the neuron's previous (sound) bound
+        h.setOptionValue("time_limit", float(max(seconds, 0.01)))
     h.run()
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None
@@ -71,6 +73,7 @@ def lp_bounds(
     progress: bool = False,
     outputs: bool = False,
     start: NetworkBounds | None = None,
+    stop=None,
     **_,
 ) -> NetworkBounds:
     """Tighten interval bounds with one pair of LPs per unstable neuron.
@@ -88,10 +91,22 @@ def lp_bounds(
         Sound bounds of the same box to start from (``auto`` passes CROWN's), intersected with
         the interval bounds: neurons they already stabilise need no LP, and every LP is
         tighter for the tighter layers before it.
+    stop
+        A :class:`threading.Event`: once set (Ctrl-C, a caller's stop), tightening stops as
+        when the budget is spent.
     """
     from nsmlib.formulation.matrix import build_milp, layer_expression
 
     t0 = time.perf_counter()
+
+    def spent() -> bool:
+        if stop is not None and stop.is_set():
+            return True
+        return time_budget is not None and time.perf_counter() - t0 > time_budget
+
+    def left() -> float | None:
+        return None if time_budget is None else time_budget - (time.perf_counter() - t0)
+
     lo_in, up_in = check_box(network, lower, upper)
     b = interval_bounds(network, lo_in, up_in)
     lows = [x.copy() for x in b.lower]
@@ -115,7 +130,7 @@ def lp_bounds(
         uns = np.arange(lows[l].size) if last else np.flatnonzero((lows[l] < 0) & (ups[l] > 0))
         if uns.size == 0:
             continue
-        if time_budget is not None and time.perf_counter() - t0 > time_budget:
+        if spent():
             complete = False
             break
         current = NetworkBounds(lows, ups, lo_in, up_in)
@@ -124,7 +139,7 @@ def lp_bounds(
         h = _lp_solver(milp)
         prev = np.zeros(0, dtype=np.int64)
         for j in uns:
-            if time_budget is not None and time.perf_counter() - t0 > time_budget:
+            if spent():
                 complete = False
                 break
             row = M.getrow(j)
@@ -134,8 +149,8 @@ def lp_bounds(
             cost = np.zeros(all_idx.size)
             pos = np.searchsorted(all_idx, idx)
             cost[pos] = row.data
-            v_min = _optimum(h, cost, all_idx)
-            v_max = _optimum(h, -cost, all_idx)
+            v_min = _optimum(h, cost, all_idx, left())
+            v_max = _optimum(h, -cost, all_idx, left())
             lps += 2
             prev = idx
             if v_min is not None:
@@ -148,6 +163,8 @@ def lp_bounds(
                 tightened += 1
         if not complete:
             break
+    if complete and spent():
+        complete = False  # an LP may have been cut short by the budget: not to be cached
     # propagate intervals through whatever was not tightened, and to the output
     for l in range(1, len(network.layers)):
         intersect_layer(network, lows, ups, l)

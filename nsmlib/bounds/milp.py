@@ -63,10 +63,13 @@ def _tighten_layer_milp(network, bounds, space, layer):
     return (A, rl, ru, col_lo, col_up, integ), M, c
 
 
-def _solve_neuron(task, model, t_max, deadline: float = np.inf) -> tuple[int, float, float, bool]:
+def _solve_neuron(
+    task, model, t_max, deadline: float = np.inf, stop=None
+) -> tuple[int, float, float, bool]:
     """Dual bounds of min and max of one pre-activation: ``(j, lower, upper, both_optimal)``;
     each solve gets ``t_max`` seconds at most and none past ``deadline`` (``time.time()``, a
-    clock that Dask workers share), where the side keeps its infinite bound."""
+    clock that Dask workers share), where the side keeps its infinite bound; ``stop`` (a
+    :class:`threading.Event`, in this process only) interrupts it."""
     from nsmlib.solvers.highs import solve_highs
 
     j, row, const = task
@@ -76,12 +79,12 @@ def _solve_neuron(task, model, t_max, deadline: float = np.inf) -> tuple[int, fl
     out = []
     for sign in (1.0, -1.0):
         left = min(t_max, deadline - time.time())
-        if left < MIN_SOLVE:
+        if left < MIN_SOLVE or (stop is not None and stop.is_set()):
             out.append(None)
             continue
         out.append(
             solve_highs(sign * cost, A, rl, ru, cl, cu, integ, time_limit=left, threads=1,
-                        mip_gap=1e-6)
+                        mip_gap=1e-6, stop=stop)
         )  # fmt: skip
     lo, hi = out
     low = lo.bound + const if lo is not None and np.isfinite(lo.bound) else -np.inf
@@ -99,6 +102,7 @@ def milp_bounds(
     client=None,
     time_budget: float | None = None,
     progress: bool = False,
+    stop=None,
     **unknown,
 ) -> NetworkBounds:
     """Interval -> LP -> MILP tightening; MILP only for neurons still unstable.
@@ -116,14 +120,19 @@ def milp_bounds(
     time_budget
         Total seconds for the LP and MILP stages, honoured to within one HiGHS call's overrun:
         no MILP starts past it and none runs beyond it; the neurons left keep their LP bounds.
+    stop
+        A :class:`threading.Event`: once set, no further LP or MILP starts (and a running MILP
+        solved here is interrupted), as when the budget is spent.
     """
     t0 = time.perf_counter()
     t_max = validate.positive(t_max, "t_max")
     if "jobs" in unknown:
         raise InputError("milp bounds take client= (a distributed.Client) instead of jobs=")
-    base = lp_bounds(network, lower, upper, time_budget=time_budget)
+    base = lp_bounds(network, lower, upper, time_budget=time_budget, stop=stop)
 
     def budget_left() -> float:
+        if stop is not None and stop.is_set():
+            return 0.0
         return np.inf if time_budget is None else time_budget - (time.perf_counter() - t0)
 
     lows = [x.copy() for x in base.lower]
@@ -152,6 +161,8 @@ def milp_bounds(
                 bar = tqdm(total=len(tasks), desc=f"MILP bounds, layer {l}", leave=False)
             deadline = np.inf if time_budget is None else time.time() + budget_left()
             shared = {"model": model, "t_max": t_max, "deadline": deadline}
+            if client is None and stop is not None:  # an Event stays in this process
+                shared["stop"] = stop
             for _, (j, lo_new, up_new, opt) in run_tasks(_solve_neuron, tasks, client, shared):
                 solved += 1
                 optimal += int(opt)
@@ -166,6 +177,7 @@ def milp_bounds(
                 bar = None
             if budget_left() <= MIN_SOLVE:  # later neurons were skipped: the budget is spent
                 complete = False
+                break
     finally:
         if bar is not None:
             bar.close()

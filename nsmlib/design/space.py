@@ -85,6 +85,8 @@ class DesignSpace:
             input_size = n
 
         lo, up = check_box(_N, lower, upper)
+        validate.magnitude(lo, "lower")  # |bounds| <= validate.VALUE_MAX: sound big-M rows
+        validate.magnitude(up, "upper")
         g = None
         if grid is not None:
             g = np.asarray(validate.grid_steps(np.ravel(grid)), dtype=int)
@@ -99,6 +101,7 @@ class DesignSpace:
             total = validate._number(total, "total")
             if not np.isfinite(total):
                 raise InputError("the total must be a finite number")
+            total = validate.magnitude(total, "total")
 
         def mat(A, b, what):
             if A is None and b is None:

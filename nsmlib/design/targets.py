@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from nsmlib import validate
 from nsmlib.errors import DimensionError, InputError
 
 
@@ -16,7 +17,8 @@ def check_targets(network, target) -> np.ndarray:
         When ``target`` is not a vector or a matrix, or its width is not the network's output
         count.
     InputError
-        When it holds NaN or infinite values.
+        When it holds NaN or infinite values, or one of magnitude above
+        :data:`nsmlib.validate.VALUE_MAX`.
     """
     t = np.asarray(target, dtype=np.float64)
     if t.ndim > 2:
@@ -28,4 +30,5 @@ def check_targets(network, target) -> np.ndarray:
         )
     if not np.all(np.isfinite(t2)):
         raise InputError("the target holds NaN or infinite values")
+    validate.magnitude(t2, "target")  # |t| <= validate.VALUE_MAX
     return t2

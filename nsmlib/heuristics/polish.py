@@ -98,18 +98,34 @@ def solve_piece(
 
 
 def polish(
-    network, x, target, lower, upper, max_pieces: int = 20, tol: float = 1e-7, rows=None
+    network,
+    x,
+    target,
+    lower,
+    upper,
+    max_pieces: int = 20,
+    tol: float = 1e-7,
+    rows=None,
+    deadline: float | None = None,
 ) -> PolishResult:
     """Improve ``x`` by exact LPs over its linear piece and its neighbours across boundaries
-    (within the linear ``rows`` too, when given)."""
+    (within the linear ``rows`` too, when given); with ``deadline`` (``time.perf_counter``), no
+    piece starts after it, nor one that the previous piece's time says would end after it."""
+    import time
+
     lower, upper = _box(network, lower, upper)
     t = np.asarray(target, dtype=np.float64)
     best_x = np.asarray(x, dtype=np.float64).copy()
     best = float(np.abs(network.forward(best_x) - t).sum())
     pattern = network.activation_pattern(best_x)
     pieces = 0
+    cost = 0.0
     for _ in range(max_pieces):
+        if deadline is not None and time.perf_counter() + cost >= deadline:
+            break
+        tp = time.perf_counter()
         sol = solve_piece(network, pattern, t, lower, upper, rows)
+        cost = time.perf_counter() - tp
         pieces += 1
         if sol is None:
             break

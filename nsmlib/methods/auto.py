@@ -16,7 +16,8 @@ r"""The method ``auto``: which exact method answers, stated once.
    :data:`BAB_MAX_GRID_INPUTS` when every free input is on a grid, the design space holds no
    selection, no Pyomo model was touched and no hybrid was asked for: nsmlib's branch-and-bound
    (:mod:`nsmlib.methods.bab`) for :data:`BAB_SHARE` of the time limit (all of it on nets of
-   :data:`DEEP_LAYERS` hidden layers or more), or less when its bound is still 0 after
+   :data:`DEEP_LAYERS` hidden layers or more, and for a matrix of targets whose MILP would
+   exceed :data:`BAB_ALONE_NEURONS` ReLUs), or less when its bound is still 0 after
    :data:`STALL_SECONDS` (or :data:`STALL_SHARE` of the limit); if it has not
    certified by then, HiGHS on the MILP goes on from its design for the time left, and the
    better of the two dual bounds (each holds for every design) certifies
@@ -63,6 +64,12 @@ benchmark suite every search that went on to certify had a positive bound within
 that one-layer net an unreachable target kept the search at 0 for 14 s where HiGHS certifies it
 in 0.5 s."""
 
+
+BAB_ALONE_NEURONS = 20_000
+"""Under ``auto``, a matrix of targets whose MILP would hold more ReLUs than this (targets times
+hidden neurons: one network copy per target) keeps the branch-and-bound for the whole time
+limit: such a MILP takes longer to build than the handover leaves (2,000 targets on
+``demo-peaks-2``, 128,000 ReLUs: 7 s to build one), and each target's search is independent."""
 
 HANDOVER_MIN = 0.1
 """Seconds the clock must still hold for ``auto`` to hand an uncertified search to the MILP."""
@@ -124,10 +131,12 @@ def solve_auto(problem, options: SolveOptions, clock: SolveClock | None = None) 
         return solve_decomposition(problem, options, clock)
     lattice = free_inputs(problem.space)[0] > BAB_MAX_INPUTS  # taken by the grid limit
     deep = len(problem.network.hidden_sizes) >= DEEP_LAYERS
-    share = 1.0 if lattice or deep else BAB_SHARE
-    stall = None if lattice else max(STALL_SECONDS, STALL_SHARE * options.time_limit)
+    copies = len(problem.targets) * sum(problem.network.hidden_sizes)
+    alone = len(problem.targets) > 1 and copies > BAB_ALONE_NEURONS
+    share = 1.0 if lattice or deep or alone else BAB_SHARE
+    stall = None if lattice or alone else max(STALL_SECONDS, STALL_SHARE * options.time_limit)
     first = bab_for(problem, options, clock, share * options.time_limit, stall)
-    if first.certified or first.x is None or options.stopped or lattice:
+    if first.certified or first.x is None or options.stopped or lattice or alone:
         return first
     if clock.remaining() < HANDOVER_MIN:
         return first  # the search used the whole limit (a deep net): nothing left to hand over

@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from nsmlib.methods.answer import answer
-from nsmlib.methods.milp import adjoint_stream, solve_milp
+from nsmlib.methods.milp import START_ALLOWANCE, adjoint_stream, solve_milp
 from nsmlib.methods.options import SolveClock, SolveOptions
 from nsmlib.result import InversionResult, TracePoint
 
@@ -46,10 +46,17 @@ def solve_bab(problem, options: SolveOptions, clock: SolveClock | None = None) -
     return bab_for(problem, options, clock, options.time_limit)
 
 
-def _root_unstable(problem) -> list[int]:
-    """Unstable ReLUs per layer under CROWN bounds on the whole box (the root node)."""
+def _root_unstable(problem, res=None, clock: SolveClock | None = None) -> list[int]:
+    """Unstable ReLUs per layer under CROWN bounds on the whole box (the root node): the
+    search's own count when it bounded the root, else CROWN on the bound box, which is skipped
+    (``[]``) once the clock has run out."""
     from nsmlib.bounds import compute_bounds
 
+    counts = getattr(res, "root_unstable", None)
+    if counts is not None:
+        return list(counts)
+    if clock is not None and clock.remaining() <= 0.0:
+        return []
     try:
         lo, up = problem.space.bound_box()
         return compute_bounds(problem.network, lo, up, "crown").unstable_per_layer()
@@ -71,11 +78,17 @@ def _run(problem, options, clock, seconds, stream, stall_after=None) -> Inversio
     from nsmlib.bab import Tree, branch_and_bound
 
     xs0, start = None, options.start
+    timings: dict[str, float] = {}
     if isinstance(start, str) and start == "gradient":
         # short: the search finds its own incumbents; the start matters for reachable
         # targets, where a polished gradient design is exact and certifies at once
         budget = max(0.05, min(START_BUDGET, 0.1 * seconds))
-        xs0, obj0 = problem.starting_design(seed=options.seed, budget=budget)
+        ts = time.perf_counter()
+        until = min(ts + START_ALLOWANCE * budget, clock.t0 + float(seconds))
+        xs0, obj0 = problem.starting_design(
+            seed=options.seed, budget=budget, deadline=until, stop=options.stop
+        )
+        timings["start"] = time.perf_counter() - ts
         if xs0 is not None:
             clock.emit(TracePoint(clock.elapsed(), obj0, -np.inf, "gradient"))
     elif start is not None:
@@ -100,12 +113,13 @@ def _run(problem, options, clock, seconds, stream, stall_after=None) -> Inversio
         threads=options.threads or 1,
         tree=problem.live_tree,
         inject=None if stream is None else (lambda: (stream.poll() or (None,))[0]),
+        polished_start=isinstance(start, str) and start == "gradient",
     )
-    clock.timings["bab"] = time.perf_counter() - tb
+    clock.timings["bab"] = timings["bab"] = time.perf_counter() - tb
     status = "infeasible" if res.status == "infeasible" and res.x is None else res.status
     return answer(
-        problem, clock, status, res.x, res.bound if res.x is not None else np.inf, "bab",
+        problem, clock, status, res.x, np.inf if status == "infeasible" else res.bound, "bab",
         f"{res.message}; {res.nodes} nodes", own=res.outputs, abs_gap=options.abs_gap,
-        binaries=0, unstable=_root_unstable(problem), bounds_method="crown",
-        timings={"bab": clock.timings["bab"]}, nodes=res.nodes, tree=res.tree,
+        binaries=0, unstable=_root_unstable(problem, res, clock), bounds_method="crown",
+        timings=timings, nodes=res.nodes, tree=res.tree,
     )  # fmt: skip

@@ -85,9 +85,9 @@ class _Bounder:
     """Batched root bounds and evaluations of boxes, each against its own target."""
 
     def __init__(self, network, targets: np.ndarray, space) -> None:
-        from nsmlib.bounds.crown import ArrayNet
+        from nsmlib.bounds.crown import array_net
 
-        self.net = ArrayNet(network)
+        self.net = array_net(network)
         self.T = np.asarray(targets, dtype=np.float64)
         self.origin, self.steps, self.rows = space.lower, space.steps, space.linear_rows()
         self.boxes = 0
@@ -488,6 +488,7 @@ def solve_decomposition(
 
 def _decompose(problem, options, clock, client) -> InversionResult:
     dec = _Decomposition(problem, options)
+    dec.deadline = min(dec.deadline, clock.deadline)  # the solve's one deadline
     last = [np.inf, -np.inf]
 
     def report(source: str) -> None:  # a trace point whenever incumbent or bound improves

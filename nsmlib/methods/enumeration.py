@@ -86,17 +86,22 @@ def _zero_on_grid(space, i: int) -> bool:
     return 0 <= k <= space.grid[i] and abs(lo + k * step) <= 1e-12 * max(1.0, abs(lo))
 
 
-def enumerate_grid(network, targets, space, batch: int = 65536):
+def enumerate_grid(network, targets, space, batch: int = 65536, halt=None, info=None):
     r"""Exact minimum of :math:`\sum_j \|F(x^j) - t^j\|_1` over a discrete design space.
 
     Every grid point satisfying the linear constraints is evaluated in batched forward passes.
     With several targets each gets its own design; with selection they share the set of
     non-zero inputs (every subset of size ``select`` is tried).
 
+    ``halt`` (a callable) is asked before each batch after the first: once it returns true the
+    enumeration stops with the best of the points evaluated so far, and ``info`` (a dict, if
+    given) gets ``complete`` (whether every point was evaluated) and ``total``.
+
     Returns
     -------
     (xs, objective, points)
-        The optimal designs ``(k, n)``, the optimum, and the number of feasible grid points.
+        The optimal designs ``(k, n)``, the optimum, and the number of feasible grid points
+        (evaluated, when halted).
     """
     targets = np.atleast_2d(np.asarray(targets, dtype=np.float64))
     vals = grid_values(space)
@@ -107,7 +112,11 @@ def enumerate_grid(network, targets, space, batch: int = 65536):
     pts_all, obj_all, sup_all = [], [], []
     need_support = space.select is not None and targets.shape[0] > 1
     count = 0
+    complete = True
     for start in range(0, total, batch):
+        if start and halt is not None and halt():
+            complete = False
+            break
         idx = np.arange(start, min(start + batch, total))
         digits = np.array(np.unravel_index(idx, sizes)).T
         X = np.column_stack([vals[i][digits[:, i]] for i in range(space.n)])
@@ -138,10 +147,14 @@ def enumerate_grid(network, targets, space, batch: int = 65536):
                 for t in np.flatnonzero(better):
                     best[t] = obj[j[t], t]
                     pts_all[0][t] = X[j[t]]
-    if count == 0:
+    if info is not None:
+        info.update(complete=complete, total=total)
+    if count == 0 and complete:
         from nsmlib.design import InfeasibleDesignError
 
         raise InfeasibleDesignError("infeasible design constraints: no grid point satisfies them")
+    if count == 0:  # halted before any feasible point
+        return None, np.inf, 0
     if not need_support:
         return pts_all[0], float(best.sum()), count
     X = np.vstack(pts_all)
@@ -174,11 +187,28 @@ def solve_enumeration(problem, options, clock=None):
     if problem.enumerable() is None:
         raise InputError("enumeration needs every input on a grid (set grid for all)")
     te = time.perf_counter()
+    info: dict = {}
+
+    def halt() -> bool:  # the time limit and a stop (Ctrl-C) hold here too
+        return options.stopped or clock.remaining() <= 0.0
+
     try:
-        xs, best, points = enumerate_grid(problem.network, problem.targets, problem.space)
+        xs, best, points = enumerate_grid(
+            problem.network, problem.targets, problem.space, halt=halt, info=info
+        )
     except InfeasibleDesignError as exc:
         return infeasible(problem, clock, exc, "enumeration")
     clock.timings["enumeration"] = time.perf_counter() - te
+    if not info.get("complete", True):  # halted: the best point so far, no bound beyond 0
+        status = "interrupted" if options.stopped else "time_limit"
+        if xs is not None:
+            clock.emit(TracePoint(clock.elapsed(), best, 0.0, "enumeration"))
+        return answer(
+            problem, clock, status, xs, 0.0, "enumeration",
+            f"{points} feasible grid points evaluated of {info['total']} before the "
+            f"{'stop' if options.stopped else 'time limit'}",
+            binaries=0, unstable=[], bounds_method="-",
+        )  # fmt: skip
     clock.emit(TracePoint(clock.elapsed(), best, best, "enumeration"))
     return answer(
         problem, clock, "optimal", xs, best, "enumeration",

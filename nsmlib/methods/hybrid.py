@@ -85,7 +85,12 @@ def _worker(network, targets, space, options, send, stop) -> None:
 
 def _child_main() -> None:
     """Entry of ``python -m nsmlib.methods.hybrid FD``: the problem arrives pickled on stdin,
-    designs leave as length-prefixed pickles on file descriptor ``FD``; closing stdin stops it."""
+    designs leave as length-prefixed pickles on file descriptor ``FD``; closing stdin stops it.
+    A terminal's Ctrl-C reaches the whole process group: the child ignores it and leaves the
+    decision to the parent, whose solve stops and closes the pipe (no traceback of ours)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     fd = int(sys.argv[1])
     spec = pickle.load(sys.stdin.buffer)
     stop = threading.Event()

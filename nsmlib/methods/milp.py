@@ -30,6 +30,18 @@ from nsmlib.result import InversionResult, TracePoint, relative_gap
 
 START_SHARE, START_MAX = 0.1, 2.0
 """The gradient start gets this share of the time limit, at most ``START_MAX`` seconds."""
+START_ALLOWANCE = 2.0
+"""The whole start (the gradient search, its polish and repair) ends within this many times
+its gradient budget: no target's search and no polishing LP starts later (the targets not
+reached start from sampled designs, :meth:`nsmlib.InverseProblem.starting_design`)."""
+BOUNDS_CAP = 0.5
+"""Bound tightening never takes more than this share of the time left on the clock, whatever
+budget the problem was given."""
+BUILD_MARGIN = 3.0
+"""With several targets, the MILP (one network copy per target) is built only when one copy's
+build time, times the targets, times this margin fits in the time left: the build itself
+(about 1.5 times the copies' own time, for stacking them) and as long again for HiGHS to take
+the model in and presolve it, which it does not interrupt."""
 BOUNDS_SHARE, BOUNDS_MAX = 0.25, 5.0
 """LP bound tightening (``auto``, ``lp``) gets this share of the time limit (of the time left,
 when the MILP follows another method), at most ``BOUNDS_MAX`` seconds, unless the problem was
@@ -68,9 +80,11 @@ def _start(problem, options, clock, start, stream):
     ts = time.perf_counter()
     if isinstance(start, str) and start == "gradient":
         budget = max(0.05, min(START_MAX, START_SHARE * options.time_limit))
+        until = min(ts + START_ALLOWANCE * budget, clock.deadline)
         xs0, obj0 = problem.starting_design(
-            seed=options.seed, budget=budget, do_polish=options.do_polish
-        )
+            seed=options.seed, budget=budget, do_polish=options.do_polish, deadline=until,
+            stop=options.stop,
+        )  # fmt: skip
         source = "gradient"
     elif start is not None:
         xs0, obj0 = problem.given_start(start)
@@ -134,6 +148,27 @@ def _run_solver(problem, options, clock, milp, pyomo, start_vec, stream):
     return out, out.values[milp.x_cols], out.values[milp.y_cols]
 
 
+def _no_time_for_milp(problem, clock, pyomo: bool) -> str:
+    """Why the MILP is not even built (the clock has run out, or building one network copy per
+    target would take longer than the time left), or ``""``."""
+    if clock.remaining() <= 0.0:
+        return "time limit reached before the MILP"
+    k = len(problem.targets)
+    if k == 1 or pyomo or problem._milp is not None:
+        return ""
+    from nsmlib.formulation.matrix import build_milp
+
+    t = time.perf_counter()
+    build_milp(problem.network, problem.bounds, target=problem.targets[0])
+    estimate = (time.perf_counter() - t) * k * BUILD_MARGIN
+    if estimate < clock.remaining():
+        return ""
+    return (
+        f"time limit: no time left to build the MILP of {k} targets (about {estimate:.1f} s); "
+        "the starting designs are returned"
+    )
+
+
 def milp_from(problem, options, clock, start, stream=None) -> InversionResult:
     """Bounds, start, build and the HiGHS solve, from ``start`` (``"gradient"``, designs or
     ``None``) and with an adjoint ``stream`` (or ``None``)."""
@@ -141,7 +176,7 @@ def milp_from(problem, options, clock, start, stream=None) -> InversionResult:
         left = min(options.time_limit, max(clock.remaining(), 0.0))
         problem.bounds_budget_default(min(BOUNDS_MAX, BOUNDS_SHARE * left))
     tb = time.perf_counter()
-    bounds = problem.bounds
+    bounds = problem.bounds_within(BOUNDS_CAP * max(clock.remaining(), 0.0), options.stop)
     clock.timings["bounds"] = time.perf_counter() - tb
     xs0, obj0 = _start(problem, options, clock, start, stream)
     info = dict(unstable=bounds.unstable_per_layer(), bounds_method=bounds.method)
@@ -150,8 +185,15 @@ def milp_from(problem, options, clock, start, stream=None) -> InversionResult:
             problem, clock, "interrupted", xs0, 0.0, "milp", "stopped before the MILP",
             binaries=0, **info,
         )  # fmt: skip
-    tbuild = time.perf_counter()
     pyomo = uses_pyomo(problem, options)
+    short = _no_time_for_milp(problem, clock, pyomo)
+    if short:
+        if xs0 is not None:
+            clock.emit(TracePoint(clock.elapsed(), obj0, 0.0, "start"))
+        return answer(
+            problem, clock, "time_limit", xs0, 0.0, "milp", short, binaries=0, **info
+        )  # fmt: skip
+    tbuild = time.perf_counter()
     milp = problem.milp
     if pyomo:
         problem.model  # noqa: B018  (built now, so its time counts as build time)
@@ -171,7 +213,7 @@ def milp_from(problem, options, clock, start, stream=None) -> InversionResult:
         best, own = problem.objective_of(best_xs), own_milp
         polishable = problem.space.grid is None and not problem.space.linear_rows()[3]
         if options.do_polish and polishable and not pyomo and time.perf_counter() < clock.deadline:
-            pol = problem.polish_all(best_xs)
+            pol = problem.polish_all(best_xs, deadline=clock.deadline)
             if pol is not None and problem.objective_of(pol) < best:
                 best_xs, best, own = pol, problem.objective_of(pol), None
     if xs0 is not None and obj0 < best and not pyomo:

@@ -54,21 +54,29 @@ def client_for(
         return
     from distributed import Client, LocalCluster
 
-    address = scheduler or os.environ.get(SCHEDULER_ENV) or None
+    if scheduler:
+        address = validate.scheduler(scheduler, "scheduler")
+    else:  # the setting is checked under its own name
+        address = validate.scheduler(os.environ.get(SCHEDULER_ENV) or None, SCHEDULER_ENV)
     if address:
         try:
             c = Client(address, timeout="10s")
-        except OSError as exc:
+        except (OSError, ValueError, TypeError) as exc:
             raise InputError(f"no Dask scheduler answers at {address} ({exc})") from None
         try:
             yield c
         finally:
             c.close()
         return
+    import dask
+
     n = validate.count(workers, "workers") if workers is not None else validate.cores()
+    preload = list(dask.config.get("distributed.worker.preload", None) or [])
     with (
         LocalCluster(
             n_workers=n,
+            # Ctrl-C reaches the workers too: they ignore it, this process closes them
+            preload=[*preload, "nsmlib.scaleout._local_worker"],
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",

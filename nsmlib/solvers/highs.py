@@ -108,10 +108,19 @@ instead of 8.4-18.5 s (RENS alone off: 4.0-7.2 s); ``scaling-width-100``'s three
 0.7-2.6 s instead of 1.6-6.5 s; ``spectral-44ink``'s five certified gray and unreachable targets
 a geometric mean of 7.8 s instead of 9.5 s, although one of them went from 10.9 to 15.5 s."""
 
+SPARSIFY_SECONDS_PER_NONZERO = 2e-5
+"""HiGHS's presolve rule *Sparsify* (bit 14 of ``presolve_rule_off``) is switched off when the
+time limit is shorter than this many seconds per nonzero of the constraint matrix: it does not
+check the time limit, and on the MILP of the convolutional ``metasurface-8cyl`` (89,000
+nonzeros, long equality rows) it alone took 1.4 s of a 1.9 s presolve, under a 0.3 s limit, to
+remove 0.1 % of the nonzeros.  Longer solves keep it."""
+SPARSIFY_RULE = 1 << 14
+
 _STATUS = {
     "kOptimal": "optimal",
     "kTimeLimit": "time_limit",
     "kInterrupt": "interrupted",
+    "kHighsInterrupt": "interrupted",
     "kInfeasible": "infeasible",
     "kUnboundedOrInfeasible": "infeasible",
     "kUnbounded": "unbounded",
@@ -181,9 +190,12 @@ def solve_highs(
     h.setOptionValue("mip_abs_gap", float(abs_gap))
     h.setOptionValue("mip_feasibility_tolerance", 1e-7)
     _set_threads(h, threads)
-    for key, value in {**(WITH_START if start is not None else {}), **(options or {})}.items():
-        h.setOptionValue(key, value)
     integrality = np.asarray(integrality, dtype=np.int32)
+    chosen = dict(WITH_START if start is not None else {})
+    if integrality.any() and time_limit < SPARSIFY_SECONDS_PER_NONZERO * len(data):
+        chosen["presolve_rule_off"] = SPARSIFY_RULE  # a short solve: keep presolve in time
+    for key, value in {**chosen, **(options or {})}.items():
+        h.setOptionValue(key, value)
     status = h.passModel(
         ncol,
         nrow,
@@ -228,6 +240,25 @@ def solve_highs(
             state["inc"] = inc0
         record(inc0, state["bound"], start_source)
 
+    raised: list[BaseException] = []
+
+    def guarded(fn: Callable) -> Callable:
+        """A callback that never lets an exception into HiGHS (which would end the solve as
+        ``Solve error``): a ``KeyboardInterrupt`` (a second Ctrl-C) interrupts HiGHS and is
+        raised again once ``run()`` has returned."""
+
+        def call(e) -> None:
+            if raised:
+                e.interrupt()
+                return
+            try:
+                fn(e)
+            except KeyboardInterrupt as exc:
+                raised.append(exc)
+                e.interrupt()
+
+        return call
+
     def on_improving(e) -> None:
         inc = float(e.data_out.objective_function_value)
         bnd = float(e.data_out.mip_dual_bound)
@@ -266,10 +297,10 @@ def solve_highs(
             record(float(obj), state["bound"], source, e.data_out.mip_node_count)
 
     if is_mip:
-        h.cbMipImprovingSolution.subscribe(on_improving)
-        h.cbMipInterrupt.subscribe(on_interrupt)
+        h.cbMipImprovingSolution.subscribe(guarded(on_improving))
+        h.cbMipInterrupt.subscribe(guarded(on_interrupt))
         if inject is not None:
-            h.cbMipUserSolution.subscribe(on_user_solution)
+            h.cbMipUserSolution.subscribe(guarded(on_user_solution))
     if stop is not None:
         if stop.is_set():
             return SolveOutput(
@@ -282,8 +313,11 @@ def solve_highs(
                 trace,
                 "stopped before the solve",
             )
-        h.cbSimplexInterrupt.subscribe(on_simplex)
+        h.cbSimplexInterrupt.subscribe(guarded(on_simplex))
     h.run()
+    if raised:
+        h.clearCallbacks() if hasattr(h, "clearCallbacks") else None
+        raise raised[0]
     seconds = time.perf_counter() - t0
     model_status = h.modelStatusToString(h.getModelStatus())
     key = str(h.getModelStatus()).split(".")[-1]
