@@ -169,7 +169,7 @@ def _cmd_invert(args) -> int:
         check_report_path(args.html)
     with sigint_stops() as stop:
         net = _resolve_model(args.model)
-        target = read_vector(args.target, "target", matrix=True)
+        target = validate.magnitude(read_vector(args.target, "target", matrix=True), "--target")
         if target.shape[-1] != net.output_size:
             raise DimensionError(
                 f"target has {target.shape[-1]} entries but {args.model} has "

@@ -50,6 +50,7 @@ class SolveOptions:
         self.threads, self.note = validate.threads(self.threads)
         self.mip_gap = validate.gap(self.mip_gap)
         self.abs_gap = validate.non_negative(self.abs_gap, "abs_gap")
+        self.seed = validate.seed(self.seed)
         if self.path not in ("auto", "matrix", "pyomo"):
             raise InputError(f"unknown path {self.path!r}; use 'auto', 'matrix' or 'pyomo'")
 
