@@ -371,8 +371,10 @@ class InverseProblem:
         hybrid
             Run the neural adjoint beside the MILP (:mod:`nsmlib.methods.hybrid`) and hand every
             design of it that beats the incumbent to HiGHS during the solve; a dict sets its options
-            (``starts``, ``init``, ``lr``, ``max_iter``, ``rounds``, ``polish``).  Matrix path
-            only; the trace marks injected incumbents with source ``adjoint``.
+            (``starts``, ``init``, ``lr``, ``max_iter``, ``rounds``, ``polish``, and
+            ``wait``: ``True`` or seconds, HiGHS starts only once the adjoint's first design has
+            arrived, within the time limit, so that it starts from it).  Matrix path only; the
+            trace marks injected incumbents with source ``adjoint``.
         """
         options = SolveOptions(
             time_limit=time_limit, threads=threads, mip_gap=mip_gap, abs_gap=abs_gap,

@@ -8,7 +8,9 @@ r"""The method ``milp``: the exact big-M MILP, solved by HiGHS from a polished s
 3. the MILP (:func:`nsmlib.formulation.design_rows.build_inverse_milp`) solved by highspy from
    the matrices, or the Pyomo model (:mod:`nsmlib.formulation.pyomo_model`) when the caller
    touched it; with ``hybrid`` the neural adjoint runs beside it
-   (:mod:`nsmlib.methods.hybrid`) and its designs reach HiGHS during the solve;
+   (:mod:`nsmlib.methods.hybrid`) and its designs reach HiGHS during the solve (with
+   ``hybrid={"wait": True}`` HiGHS starts from the adjoint's first design, waiting for it
+   within the time limit: the hybrid's first incumbent is then the adjoint's by construction);
 4. the answer: the MILP's design moved onto the grid (:func:`nsmlib.design.snap_designs`),
    polished on its piece where the constraints allow; the best of it, the start and the
    adjoint's designs is returned with the MILP's dual bound :math:`\beta \ge 0` and the gap
@@ -74,6 +76,24 @@ def solve_milp(problem, options: SolveOptions, clock: SolveClock | None = None) 
         return milp_from(problem, options, clock, options.start, stream)
 
 
+def _first_adjoint(stream, clock, options):
+    """The adjoint's best design so far, ``(xs, objective, stamp)`` or ``None``; with
+    ``hybrid={"wait": ...}`` (``True``: up to the deadline; a number: at most that many
+    seconds) it waits for the first one, unless the adjoint ends, the caller stops the solve or
+    the time runs out."""
+    got = stream.poll()
+    wait = options.hybrid.get("wait", False) if isinstance(options.hybrid, dict) else False
+    if got is not None or wait is False or wait is None:
+        return got
+    until = clock.deadline if wait is True else min(clock.deadline, time.perf_counter() + wait)
+    while got is None and not stream.finished and not options.stopped:
+        if time.perf_counter() >= until:
+            break
+        time.sleep(0.02)
+        got = stream.poll()
+    return got
+
+
 def _start(problem, options, clock, start, stream):
     """The starting design ``(xs, objective)`` and the trace point it makes."""
     xs0, obj0, source = None, np.inf, "start"
@@ -92,7 +112,7 @@ def _start(problem, options, clock, start, stream):
     if xs0 is not None:
         clock.emit(TracePoint(clock.elapsed(), obj0, -np.inf, source))
     if stream is not None:
-        got = stream.poll()
+        got = _first_adjoint(stream, clock, options)
         if got is not None and got[1] < obj0 - 1e-12:
             xs0, obj0 = got[0], float(got[1])
             clock.emit(TracePoint(clock.elapsed(), obj0, -np.inf, "adjoint"))

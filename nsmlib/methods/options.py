@@ -51,6 +51,9 @@ class SolveOptions:
         self.mip_gap = validate.gap(self.mip_gap)
         self.abs_gap = validate.non_negative(self.abs_gap, "abs_gap")
         self.seed = validate.seed(self.seed)
+        wait = self.hybrid.get("wait") if isinstance(self.hybrid, dict) else None
+        if wait is not None and not isinstance(wait, bool):
+            validate.positive(wait, "hybrid wait (seconds, or True)")
         if self.path not in ("auto", "matrix", "pyomo"):
             raise InputError(f"unknown path {self.path!r}; use 'auto', 'matrix' or 'pyomo'")
 

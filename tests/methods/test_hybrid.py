@@ -20,13 +20,19 @@ def peaks():
 
 def test_injected_adjoint_design_becomes_the_incumbent_and_is_certified(peaks):
     """HiGHS alone finds no design within 1 % of this reachable target in 20 s (measured:
-    4.5 at 20 s); the hybrid's polished adjoint design is exact, so the gap closes at once."""
+    4.5 at 20 s); the hybrid's polished adjoint design is exact, so the gap closes at once.
+
+    ``wait`` makes the injection certain however loaded the machine is: HiGHS starts from the
+    adjoint's first design (without it, a busy machine may start the adjoint process only after
+    HiGHS has finished)."""
     s, t = peaks
     problem = InverseProblem(s.network, t, s.lower, s.upper, bounds="ibp")
-    r = problem.solve(time_limit=30, threads=1, start=None, hybrid=True)
+    r = problem.solve(time_limit=60, threads=1, start=None, hybrid={"wait": True})
     assert r.certified and r.objective < 1e-9
     injected = [p for p in r.trace if p.source == "adjoint"]
     assert injected, "no adjoint design reached the solver"
+    finite = [p for p in r.trace if np.isfinite(p.incumbent)]
+    assert finite[0].source == "adjoint"  # by construction: HiGHS started from it
     first = injected[0]
     assert np.isfinite(first.incumbent)
     before = [p.incumbent for p in r.trace if p.seconds < first.seconds]
@@ -76,3 +82,13 @@ def test_adjoint_stream_sends_polished_designs_and_stops(peaks):
     xs, obj = stream.best
     assert problem.space.contains(xs[0])
     assert obj == pytest.approx(problem.objective_of(xs), abs=1e-12)
+
+
+@pytest.mark.parametrize("wait", ["soon", -1.0, 0.0, float("nan")])
+def test_a_bad_wait_is_refused_before_the_solve(peaks, wait):
+    from nsmlib.errors import InputError
+
+    s, t = peaks
+    problem = InverseProblem(s.network, t, s.lower, s.upper, bounds="ibp")
+    with pytest.raises(InputError, match="hybrid wait"):
+        problem.solve(time_limit=5, threads=1, hybrid={"wait": wait})
