@@ -29,7 +29,7 @@ $(STAMP): pyproject.toml $(CONSTRAINTS)
 venv: $(STAMP)
 
 app: $(STAMP)
-	$(BIN)/python -m voila --no-browser --port=$(PORT) --Voila.ip=127.0.0.1 \
+	NSM_IDLE='$(IDLE)' $(BIN)/python -m voila --no-browser --port=$(PORT) --Voila.ip=127.0.0.1 \
 		--Voila.config_file_paths=serve apps
 
 # A class: token, culling of idle kernels, a preheated pool, limits in the kernels (serve/voila.py)

@@ -90,9 +90,19 @@ class Served:
         return tail(self.log_path, n)
 
 
-def start_served(workdir: Path, apps_dir: Path | None = None, **settings: str) -> Served:
-    """Start voila on a free port as ``make serve`` does; ``settings`` are ``NSM_*``
-    variables (``NSM_IDLE="20"``...).  Wait until it answers."""
+def start_served(
+    workdir: Path,
+    apps_dir: Path | None = None,
+    *,
+    served: bool = True,
+    export_token: bool = False,
+    **settings: str,
+) -> Served:
+    """Start voila on a free port as ``make serve`` does (``make app`` with
+    ``served=False``: no token, local); ``settings`` are ``NSM_*`` variables
+    (``NSM_IDLE="20"``...).  ``export_token``: the server's environment also holds ``TOKEN``
+    and ``MAKEFLAGS`` with the token, as ``make serve TOKEN=...`` exports them.  Wait until
+    it answers."""
     apps_dir = apps_dir or REPO_ROOT / "apps"
     port, token = free_port(), secrets.token_hex(16)
     log_path = workdir / "voila-served.log"
@@ -100,8 +110,6 @@ def start_served(workdir: Path, apps_dir: Path | None = None, **settings: str) -
     for var in ("NSM_SERVED", "NSM_MAX_SOLVE", "NSM_SOLVE_SLOTS", "NSM_QUEUE_DIR"):
         env.pop(var, None)
     env.update(
-        NSM_SERVED="1",
-        NSM_TOKEN=token,
         NSM_QUEUE_DIR=str(workdir / "queue"),  # not the machine's: tests run side by side
         MPLBACKEND="Agg",
         JUPYTER_PLATFORM_DIRS="1",
@@ -112,6 +120,12 @@ def start_served(workdir: Path, apps_dir: Path | None = None, **settings: str) -
     env["PYTHONPATH"] = os.pathsep.join(
         [str(REPO_ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
     )
+    if served:
+        env.update(NSM_SERVED="1", NSM_TOKEN=token)
+    else:
+        env.pop("NSM_TOKEN", None)
+    if export_token:
+        env.update(TOKEN=token, MAKEFLAGS=f" -- TOKEN={token} IDLE=600")
     env.update(settings)
     cmd = [
         sys.executable,
@@ -167,3 +181,69 @@ def stop_served(served: Served) -> None:
         except ProcessLookupError:
             pass
         proc.wait(timeout=5)
+
+
+# ------------------------------------------------------------------------------------------
+# a tiny app, rendered without a browser
+# ------------------------------------------------------------------------------------------
+
+#: a tiny app whose kernel sends binary buffers (an Image widget's bytes) when asked
+TINY_NOTEBOOK = {
+    "cells": [
+        {
+            "cell_type": "code",
+            "execution_count": None,
+            "id": "c1",
+            "metadata": {},
+            "outputs": [],
+            "source": [
+                "import ipywidgets as w\n",
+                "img = w.Image(value=bytes(range(256)) * 64, format='png')\n",
+                "img",
+            ],
+        }
+    ],
+    "metadata": {
+        "kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"}
+    },
+    "nbformat": 4,
+    "nbformat_minor": 5,
+}
+
+
+def write_tiny_apps(folder: Path, *names: str) -> Path:
+    """``folder`` with the tiny app under each name (default ``tiny.ipynb``)."""
+    import json
+
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in names or ("tiny.ipynb",):
+        (folder / name).write_text(json.dumps(TINY_NOTEBOOK))
+    return folder
+
+
+def render(served: Served, name: str = "tiny.ipynb", timeout: float = 180) -> tuple[str, bytes]:
+    """GET ``/voila/render/<name>`` with the token: its kernel's id and the page."""
+    import re
+
+    status, body = served.get(f"/voila/render/{name}", timeout=timeout)
+    assert status == 200, body[:500]
+    kernel = re.search(rb'"kernelId": "([0-9a-f-]{36})"', body)
+    assert kernel, body[:2000]
+    return kernel.group(1).decode(), body
+
+
+def run_async(coro):
+    """``asyncio.run(coro)`` in a thread of its own (a browser fixture's loop may run here)."""
+    import asyncio
+    import concurrent.futures
+
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        return pool.submit(asyncio.run, coro).result()
+
+
+def process_environ(pid: int) -> bytes:
+    """The environment a process started with (``/proc/PID/environ``), ``b""`` if gone."""
+    try:
+        return Path(f"/proc/{pid}/environ").read_bytes()
+    except OSError:
+        return b""

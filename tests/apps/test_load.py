@@ -1,8 +1,12 @@
-"""A class at once: six headless-Chromium visitors on ``make serve``'s server (token, short
-``IDLE``, a small cull interval, the solve queue) each solve App 1 for their own target.
+"""A class at once: twelve headless-Chromium visitors open App 1 on ``make serve``'s server
+(token, short ``IDLE``, a small cull interval, the solve queue) at the same instant, twice
+over, and each solves for its own target.
 
-Each gets a certified result for its own target (no cross-talk), their kernels are culled after
-they leave (only the preheated pool stays), and the server answers afterwards.
+Every page becomes the app (its controls, never the widget's text form), each visitor gets a
+certified result for its own target (no cross-talk), every request a page makes goes to the
+server, the visitors' kernels are culled after they leave (only the preheated pool stays),
+and the server answers afterwards.  Waits are generous (a loaded 2-core machine starts twelve
+kernels at once); the assertions are on outcomes, not on speed.
 """
 
 from __future__ import annotations
@@ -17,11 +21,12 @@ pytest.importorskip("psutil")
 from _served import start_served, stop_served  # noqa: E402 (tests/apps is on sys.path)
 
 NOTEBOOK = "01-inversion.ipynb"
-VISITORS = 6
+VISITORS = 12
+ROUNDS = 2
 IDLE_S = 40  # longer than a page under load takes to connect its websocket
-RENDER_TIMEOUT_MS = 240_000  # six kernels start at once on a loaded 2-core machine
-SOLVE_TIMEOUT_MS = 180_000
-CULL_TIMEOUT_S = IDLE_S + 120
+RENDER_TIMEOUT_MS = 420_000  # twelve kernels start at once on a loaded 2-core machine
+SOLVE_TIMEOUT_MS = 240_000
+CULL_TIMEOUT_S = IDLE_S + 150
 
 #: JS: the figure's target and prediction traces ({target, prediction}), or null
 TRACES_JS = """() => {
@@ -36,6 +41,16 @@ TRACES_JS = """() => {
 
 KERNEL_JS = """() => { const el = document.getElementById('jupyter-config-data');
                        return el ? JSON.parse(el.textContent).kernelId || null : null; }"""
+
+#: JS: the page became the app (its Solve button shows), or shows a widget's text form
+APP_OR_TEXT_JS = """() => {
+    const solve = document.querySelector('.nsm-solve');
+    if (solve && solve.offsetParent !== null) return 'app';
+    const cells = document.getElementById('rendered_cells');
+    if (cells && cells.style.display !== 'none' && /AppBox\\(children=/.test(cells.innerText))
+        return 'text form';
+    return null;
+}"""
 
 #: JS: remember whether the status line ever said "queued" (set before Solve is pressed)
 WATCH_QUEUE_JS = """() => {
@@ -77,103 +92,155 @@ def _wait(cond, timeout_s: float, what: str, served=None):
         time.sleep(0.5)
 
 
-def test_six_visitors_solve_at_once_then_leave(browser, served):
-    t_start = time.monotonic()
-    contexts = [browser.new_context(viewport={"width": 1280, "height": 900}) for _ in range(6)]
-    pages = []
-    for ctx in contexts:
-        ctx.set_default_timeout(60_000)
-        pg = ctx.new_page()
-        pages.append(pg)
-    try:
-        # no token, no page
-        status, _ = served.get(f"/voila/render/{NOTEBOOK}", token=False)
-        assert status in (302, 403)
+def _wait_js(pg, js: str, timeout_ms: int, arg=None) -> None:
+    pg.wait_for_function(js, arg=arg, timeout=timeout_ms, polling=500)
 
-        # six visitors open App 1 at once (each request starts its kernel at once)
+
+class Visitor:
+    """One visitor: a browser context of its own, one page, what the page requested and
+    what its console said."""
+
+    def __init__(self, browser, i: int) -> None:
+        self.i = i
+        self.context = browser.new_context(viewport={"width": 1280, "height": 900})
+        self.context.set_default_timeout(60_000)
+        self.page = self.context.new_page()
+        self.requests: list[str] = []
+        self.console: list[str] = []
+        self.page.on("request", lambda r: self.requests.append(r.url))
+        self.page.on("console", lambda m: self.console.append(f"{m.type}: {m.text[:300]}"))
+        self.page.on("pageerror", lambda e: self.console.append(f"pageerror: {e}"))
+
+    def diagnosis(self) -> str:
+        try:
+            text = self.page.evaluate("() => document.body.innerText.slice(0, 400)")
+        except Exception as exc:  # the page crashed
+            text = f"<{exc}>"
+        console = "\n    ".join(self.console[-25:])
+        return f"visitor {self.i}: {text!r}\n    {console}"
+
+
+def _round(browser, served, r: int) -> tuple[list[str], list[str], str]:
+    """Twelve visitors open App 1 at the same instant, each sets its own target and solves;
+    their kernels, every URL their pages requested, and a line of timings."""
+    t_start = time.monotonic()
+    visitors = [Visitor(browser, i) for i in range(VISITORS)]
+    try:
         url = f"{served.url}/voila/render/{NOTEBOOK}?token={served.token}"
-        for pg in pages:
-            resp = pg.goto(url, wait_until="commit", timeout=RENDER_TIMEOUT_MS)
-            assert resp is None or resp.status < 400
-        for pg in pages:
-            pg.wait_for_selector(".nsm-solve", state="visible", timeout=RENDER_TIMEOUT_MS)
-            pg.wait_for_function(
+        # all navigations started together: each page sets its location, none waits
+        for v in visitors:
+            v.page.evaluate("(u) => { setTimeout(() => { window.location.href = u; }, 0); }", url)
+        for v in visitors:
+            try:
+                _wait_js(v.page, APP_OR_TEXT_JS, RENDER_TIMEOUT_MS)
+                shown = v.page.evaluate(APP_OR_TEXT_JS)
+            except Exception as exc:
+                raise AssertionError(f"round {r}: no app\n{v.diagnosis()}") from exc
+            assert shown == "app", f"round {r}: {shown}\n{v.diagnosis()}\n{served.log(40)}"
+        for v in visitors:
+            _wait_js(
+                v.page,
                 f"() => {{ const d = ({TRACES_JS})(); return !!d && !!d.target"
                 " && d.target.length > 0; }",
-                timeout=RENDER_TIMEOUT_MS,
+                RENDER_TIMEOUT_MS,
             )
         t_rendered = time.monotonic() - t_start
 
-        # each its own target: seed i + 1
-        first = pages[0].evaluate(TRACES_JS)["target"]
+        # each its own target: seed 100 r + i + 1
+        first = visitors[0].page.evaluate(TRACES_JS)["target"]
         targets = []
-        for i, pg in enumerate(pages):
-            box = pg.locator(".nsm-seed input").first
-            box.fill(str(i + 1))
+        for v in visitors:
+            box = v.page.locator(".nsm-seed input").first
+            box.fill(str(100 * r + v.i + 1))
             box.press("Enter")
             try:
-                pg.wait_for_function(
+                _wait_js(
+                    v.page,
                     f"(t0) => {{ const d = ({TRACES_JS})(); return !!d && !!d.target"
                     " && JSON.stringify(d.target) !== JSON.stringify(t0); }",
+                    120_000,
                     arg=first,
-                    timeout=90_000,
                 )
             except Exception as exc:
-                status = pg.locator(".nsm-status").first.inner_text()
+                status = v.page.locator(".nsm-status").first.inner_text()
                 raise AssertionError(
-                    f"visitor {i}: the target did not follow seed {i + 1} ({box.input_value()!r}):"
-                    f" {status}\n{served.log(40)}"
+                    f"round {r}: the target did not follow the seed: {status}\n{v.diagnosis()}"
                 ) from exc
-            targets.append(pg.evaluate(TRACES_JS)["target"])
+            targets.append(v.page.evaluate(TRACES_JS)["target"])
         assert len({tuple(t) for t in targets}) == VISITORS, "targets must differ"
 
         # all press Solve
-        kernels = [pg.evaluate(KERNEL_JS) for pg in pages]
+        kernels = [v.page.evaluate(KERNEL_JS) for v in visitors]
         assert all(kernels) and len(set(kernels)) == VISITORS
-        for pg in pages:
-            pg.evaluate(WATCH_QUEUE_JS)
-        for pg in pages:
-            pg.locator(".nsm-solve").first.click()
+        for v in visitors:
+            v.page.evaluate(WATCH_QUEUE_JS)
+        for v in visitors:
+            v.page.locator(".nsm-solve").first.click()
 
         # each certified, for its own target
         queued = []
-        for pg, target in zip(pages, targets, strict=True):
-            pg.wait_for_selector(
-                ".nsm-status .nsm-state[data-state='done']",
-                state="attached",
-                timeout=SOLVE_TIMEOUT_MS,
-            )
+        for v, target in zip(visitors, targets, strict=True):
+            pg = v.page
+            try:
+                pg.wait_for_selector(
+                    ".nsm-status .nsm-state[data-state='done']",
+                    state="attached",
+                    timeout=SOLVE_TIMEOUT_MS,
+                )
+            except Exception as exc:
+                raise AssertionError(f"round {r}: no result\n{v.diagnosis()}") from exc
             state = pg.locator(".nsm-status .nsm-state").first
             text = pg.locator(".nsm-status").first.inner_text()
             assert state.get_attribute("data-status") == "optimal", text
             pg.bring_to_front()  # a page in the background may hold its plot's redraw back
-            pg.wait_for_function(
+            _wait_js(
+                pg,
                 f"() => {{ const d = ({TRACES_JS})(); return !!d && !!d.prediction"
                 " && d.prediction.length > 0; }",
-                timeout=120_000,
+                120_000,
             )
             drawn = pg.evaluate(TRACES_JS)
             assert drawn["target"] == target  # nobody else's target
             pred = drawn["prediction"]
             assert len(pred) == len(target) and all(math.isfinite(v) for v in pred)
-            # the bar of the time used is drawn beside the status line
-            assert pg.locator(".nsm-progress").count() == 1
+            assert pg.locator(".nsm-progress").count() == 1  # the bar of the time used
             queued.append(pg.evaluate("() => window.__nsmQueued || 0"))
         t_solved = time.monotonic() - t_start
-        print(
-            f"\nrendered {VISITORS} pages in {t_rendered:.1f} s, all solved at {t_solved:.1f} s;"
-            f" most ahead in the queue per visitor: {queued}"
-        )
+        requests = [u for v in visitors for u in v.requests]
     finally:
-        for ctx in contexts:
-            ctx.close()  # they leave (no unload beacon: only the culler frees their kernels)
+        for v in visitors:
+            v.context.close()  # they leave (no unload beacon: only the culler frees kernels)
+    timing = (
+        f"round {r}: {VISITORS} pages rendered in {t_rendered:.1f} s, all solved at"
+        f" {t_solved:.1f} s; most ahead in the queue per visitor: {queued}"
+    )
+    return kernels, requests, timing
+
+
+def test_a_class_arrives_at_once_twice_then_leaves(browser, served):
+    # no token, no page
+    status, _ = served.get(f"/voila/render/{NOTEBOOK}", token=False)
+    assert status in (302, 403)
+
+    kernels, requests = [], []
+    for r in range(ROUNDS):
+        got_kernels, got_requests, timing = _round(browser, served, r)
+        kernels += got_kernels
+        requests += got_requests
+        print(f"\n{timing}")
+    assert len(set(kernels)) == VISITORS * ROUNDS
+
+    # the pages fetched nothing from outside the server (Font Awesome, MathJax...)
+    assert requests
+    outside = {u for u in requests if not u.startswith(("http://127.0.0.1:", "data:", "blob:"))}
+    assert not outside, sorted(outside)[:20]
 
     # their kernels are culled; only the preheated pool stays
     def culled():
         return all(served.get(f"/api/kernels/{k}")[0] == 404 for k in kernels)
 
     _wait(culled, CULL_TIMEOUT_S, "the visitors' kernels culled", served)
-    _wait(lambda: len(served.kernel_pids()) <= 1, 60, "only the pool's kernel left", served)
+    _wait(lambda: len(served.kernel_pids()) <= 1, 90, "only the pool's kernel left", served)
     # the server still answers, at once
     t0 = time.monotonic()
     status, _ = served.get("/voila/tree", timeout=10)

@@ -269,9 +269,54 @@ def test_configure_needs_a_token_and_keeps_make_app_local():
 
     with pytest.raises(SystemExit, match="token"):
         configure(Config(), {"NSM_SERVED": "1"})
-    c = Config()
-    assert configure(c, {}) == {"served": False}
+    c, env = Config(), {"NSM_TOKEN": "abc"}
+    got = configure(c, env)
+    assert got["served"] is False and "NSM_TOKEN" not in env
     assert c.Voila.ip == "127.0.0.1"
+
+
+def test_make_app_culls_idle_kernels_too():
+    """``make app`` (one user) culls kernels idle and unconnected for ``IDLE`` seconds (tabs
+    closed without voila's unload signal), with the kernel manager of ``make serve``."""
+    from traitlets.config import Config
+
+    from nsmlib.serve import ServeKernelManager
+
+    c = Config()
+    got = configure(c, {})
+    assert got == {"served": False, "idle": 600, "cull_interval": 60}
+    assert c.MappingKernelManager.cull_idle_timeout == 600
+    assert c.MappingKernelManager.cull_interval == 60
+    assert c.MappingKernelManager.cull_connected is False
+    assert c.MappingKernelManager.cull_busy is False
+    assert c.VoilaConfiguration.multi_kernel_manager_class is ServeKernelManager
+    assert c.ServeKernelManager.connect_grace == 600  # a page still loading keeps its kernel
+    c = Config()
+    assert configure(c, {"NSM_IDLE": "30"})["idle"] == 30
+    assert c.MappingKernelManager.cull_idle_timeout == 30
+    assert c.MappingKernelManager.cull_interval == 5
+    assert c.ServeKernelManager.connect_grace == 300
+    with pytest.raises(SystemExit, match="NSM_IDLE"):
+        configure(Config(), {"NSM_IDLE": "soon"})
+
+
+def test_configure_takes_the_token_out_of_what_make_exported():
+    """``make serve TOKEN=...`` exports ``TOKEN`` and ``MAKEFLAGS`` to voila, whose kernels
+    inherit its environment."""
+    from traitlets.config import Config
+
+    token = "f00dfeedc0ffee0123456789abcdef99"
+    env = {
+        "NSM_SERVED": "1",
+        "NSM_TOKEN": token,
+        "TOKEN": token,
+        "MAKEFLAGS": f" -- TOKEN={token} IDLE=600",
+        "HOME": "/home/x",
+    }
+    configure(Config(), env)
+    assert token not in repr(env)
+    assert "TOKEN" not in env and "NSM_TOKEN" not in env
+    assert env["HOME"] == "/home/x" and "IDLE=600" in env["MAKEFLAGS"]
 
 
 def test_pool_is_sized_to_the_machine():
