@@ -211,6 +211,20 @@ TINY_NOTEBOOK = {
 }
 
 
+def message_header(msg_type: str, session: str) -> dict:
+    """The header of a client's kernel message (Jupyter messaging 5.3)."""
+    import uuid
+
+    return {
+        "msg_id": uuid.uuid4().hex,
+        "msg_type": msg_type,
+        "username": "test",
+        "session": session,
+        "date": "2026-12-15T00:00:00Z",
+        "version": "5.3",
+    }
+
+
 def write_tiny_apps(folder: Path, *names: str) -> Path:
     """``folder`` with the tiny app under each name (default ``tiny.ipynb``)."""
     import json

@@ -17,30 +17,8 @@ from nsmlib.serve import V1_PROTOCOL, configure, pool_size, read_header_v1
 pytest.importorskip("voila")
 psutil = pytest.importorskip("psutil")
 
-from _served import start_served, stop_served  # noqa: E402 (tests/apps is on sys.path)
-
-#: a tiny app whose kernel sends binary buffers (an Image widget's bytes) when asked
-NOTEBOOK = {
-    "cells": [
-        {
-            "cell_type": "code",
-            "execution_count": None,
-            "id": "c1",
-            "metadata": {},
-            "outputs": [],
-            "source": [
-                "import ipywidgets as w\n",
-                "img = w.Image(value=bytes(range(256)) * 64, format='png')\n",
-                "img",
-            ],
-        }
-    ],
-    "metadata": {
-        "kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"}
-    },
-    "nbformat": 4,
-    "nbformat_minor": 5,
-}
+from _served import TINY_NOTEBOOK as NOTEBOOK  # noqa: E402 (tests/apps is on sys.path)
+from _served import message_header, start_served, stop_served  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -77,14 +55,7 @@ def _render(served) -> tuple[str, str]:
 
 def _message(msg_type: str, content: dict, session: str) -> dict:
     return {
-        "header": {
-            "msg_id": uuid.uuid4().hex,
-            "msg_type": msg_type,
-            "username": "test",
-            "session": session,
-            "date": "2026-12-15T00:00:00Z",
-            "version": "5.3",
-        },
+        "header": message_header(msg_type, session),
         "parent_header": {},
         "metadata": {},
         "content": content,

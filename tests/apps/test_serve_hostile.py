@@ -18,6 +18,7 @@ pytest.importorskip("voila")
 psutil = pytest.importorskip("psutil")
 
 from _served import (  # noqa: E402 (tests/apps is on sys.path)
+    message_header,
     process_environ,
     render,
     run_async,
@@ -38,14 +39,7 @@ def _frame(n_claimed: int, size: int = 96) -> bytes:
 def _v1(msg_type: str, content: dict, session: str, channel: str = "shell") -> bytes:
     from jupyter_server.services.kernels.connection.base import serialize_msg_to_ws_v1
 
-    header = {
-        "msg_id": uuid.uuid4().hex,
-        "msg_type": msg_type,
-        "username": "test",
-        "session": session,
-        "date": "2026-12-15T00:00:00Z",
-        "version": "5.3",
-    }
+    header = message_header(msg_type, session)
     parts = [json.dumps(p).encode() for p in (header, {}, {}, content)]
     return serialize_msg_to_ws_v1(parts, channel)
 
@@ -210,13 +204,17 @@ def test_template_paths_answer_404(served_tiny):
 
 
 async def _request_info(served, kernel_id: str) -> str:
-    """What voila's request-info socket hands a preheated kernel (its cached message)."""
+    """What voila's request-info socket hands a preheated kernel: its cached message, or ``""``
+    when there is none (voila caches it only when the kernel was not yet listening; when it
+    was, the kernel took it, and its environment is checked below)."""
     from tornado.websocket import websocket_connect
 
     url = served.url.replace("http", "ws", 1) + f"/voila/query/{kernel_id}?token={served.token}"
     ws = await websocket_connect(url, connect_timeout=30)
     try:
         return str(await asyncio.wait_for(ws.read_message(), timeout=10))
+    except TimeoutError:
+        return ""
     finally:
         ws.close()
 
@@ -359,22 +357,15 @@ def test_make_app_culls_a_kernel_left_idle(tmp_path):
 # ------------------------------------------------------------------------------------------
 
 
-def test_an_app_page_fetches_only_from_the_server(browser, voila_server):
+def test_an_app_page_fetches_only_from_the_server(page, open_app, voila_server):
     """App 1 as ``make app`` serves it: every request the page makes goes to 127.0.0.1."""
-    from conftest import GRAPH_JS, _shutdown_page_kernel, wait_for_voila
-
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
-    page = context.new_page()
     requests: list[str] = []
     page.on("request", lambda r: requests.append(r.url))
-    try:
-        page.goto(f"{voila_server}/voila/render/01-inversion.ipynb", wait_until="commit")
-        wait_for_voila(page, ready=".nsm-solve", timeout_s=240)
-        page.wait_for_function(f"() => !!({GRAPH_JS})()", timeout=120_000)  # the figure drawn
-        page.wait_for_timeout(2000)  # late fetches: fonts, lazy modules
-        _shutdown_page_kernel(page)
-    finally:
-        context.close()
+    open_app("01-inversion.ipynb", ready=".nsm-solve", timeout_s=240)
+    page.wait_for_function(  # the figure drawn
+        "() => !!document.querySelector('.nsm-figure .main-svg')", timeout=120_000
+    )
+    page.wait_for_timeout(2000)  # late fetches: fonts, lazy modules
     assert len(requests) > 5, requests
     outside = [u for u in requests if not u.startswith(voila_server + "/")]
     outside = [u for u in outside if not u.startswith(("data:", "blob:"))]
