@@ -5,8 +5,11 @@ and a big-M pair; a stable one costs none.  The picker chooses how the bounds ar
 (:data:`BOUND_CHOICES`, :func:`nsmlib.bounds.compute_bounds`) and, for any choice but ``auto``,
 solves the MILP on those bounds, so the binaries and the time follow them (``auto`` lets the
 portfolio pick, and the branch-and-bound brings its own node bounds).  After each solve the
-chart adds the method's counts per layer beside the methods tried before on the same surrogate,
-over the floor that sampled designs prove unstable (no sound bound can go below it).
+chart adds the counts per layer of the bounds the answer was found on (those the status line
+counts), beside the methods tried before on the same surrogate, over the floor that sampled
+designs prove unstable (no sound bound can go below it).  Where ``auto`` picked the
+branch-and-bound, which builds no MILP (so 0 binaries), that is CROWN on the whole box, its
+root node, labelled ``auto (bab: CROWN root)``.
 """
 
 from __future__ import annotations
@@ -37,6 +40,8 @@ BOUND_TIPS = {
 FLOOR_SAMPLES = 2000
 FLOOR_SEED = 7
 CHART_HEIGHT = 300
+#: wide enough for the longest label, "MILP (Alg. 1)", at the notebook's 13 px font
+BUTTON_WIDTH = "120px"
 CHART_WIDTH = 1220
 
 
@@ -57,10 +62,11 @@ class BoundsView:
             value="auto",
             description="bounds",
             tooltips=[BOUND_TIPS[m] for m in BOUND_CHOICES.values()],
-            style={"button_width": "92px", "description_width": "50px"},
+            style={"button_width": BUTTON_WIDTH, "description_width": "50px"},
         )
         self.toggle.add_class("nsm-bounds-method")
         self.tried: dict[str, Any] = {}
+        self.labels: dict[str, str] = {}
         self._floor: list[int] | None = None
         self._network: Any = None
         self.chart: Any = None  # built on first use (plotly is slow to import)
@@ -82,7 +88,7 @@ class BoundsView:
 
     def reset(self, surrogate: Any) -> None:
         """A new surrogate: forget the methods tried, hide the chart."""
-        self.tried = {}
+        self.tried, self.labels = {}, {}
         self._floor, self._network = None, surrogate.network
         self._surrogate = surrogate
         self.box.children = ()
@@ -96,11 +102,17 @@ class BoundsView:
             self._floor = sampled_unstable(self._network.pre_activations(xs))
         return self._floor
 
-    def add(self, method: str, bounds: Any) -> None:
-        """The bounds a solve used (under ``method``): add or replace its bars and redraw."""
+    def add(self, method: str, bounds: Any, label: str | None = None) -> None:
+        """The bounds a solve used (under ``method``, shown as ``method (label)``): add or
+        replace its bars and redraw."""
         self.tried.pop(method, None)
         self.tried[method] = bounds
+        self.labels[method] = method if not label else f"{method} ({label})"
         self.draw()
+
+    def named(self) -> dict[str, Any]:
+        """``{label: NetworkBounds}`` as drawn."""
+        return {self.labels.get(m, m): b for m, b in self.tried.items()}
 
     def counts(self) -> dict[str, list[dict[str, int]]]:
         """``{method: per layer {active, inactive, unstable}}`` of the methods tried."""
@@ -115,7 +127,7 @@ class BoundsView:
         from nsmlib.plots.bounds import stability_by_layer
 
         fig = stability_by_layer(
-            dict(self.tried), self.floor(), height=CHART_HEIGHT, title=self._title()
+            self.named(), self.floor(), height=CHART_HEIGHT, title=self._title()
         )
         fig.update_layout(width=CHART_WIDTH, margin={"t": 40, "b": 40})
         if self.chart is None:
@@ -129,5 +141,11 @@ class BoundsView:
             self.box.children = (self.chart,)
 
     def _title(self) -> str:
-        totals = ", ".join(f"{m}: {b.num_unstable}" for m, b in self.tried.items())
-        return f"ReLUs per layer: stable cost nothing, each unstable one a binary ({totals})"
+        totals = ", ".join(
+            f"{m}: {b.num_unstable} = {' + '.join(map(str, b.unstable_per_layer()))}"
+            for m, b in self.named().items()
+        )
+        return (
+            "ReLUs per layer: stable cost nothing, each unstable one costs the MILP a binary"
+            f" ({totals})"
+        )

@@ -30,6 +30,7 @@ import traitlets
 
 from nsmlib.apps import _limits
 from nsmlib.apps._settings import _fmt, _fmt_gap, _kernel_loop, _row
+from nsmlib.apps._typed import TypedEntry
 from nsmlib.methods.run import SolveRun
 from nsmlib.result import InversionResult, TracePoint, relative_gap
 
@@ -395,9 +396,13 @@ class RunControls:
             readout_format=".0f",
             continuous_update=False,
             style={"description_width": "90px"},
-            layout=w.Layout(width="370px"),
+            layout=w.Layout(width="330px"),
         )
         self.time_limit_slider.add_class("nsm-time-limit")
+        # the slider's own readout would clamp a typed 1e9 in silence: a box that says it
+        self.time_limit_entry = TypedEntry(
+            self.time_limit_slider, fmt=".0f", width="64px", name="time limit"
+        )
         self.status = w.HTML(layout=w.Layout(margin="6px 0 6px 0", min_height="24px"))
         self.status.add_class("nsm-status")
         #: the time used of the time limit (of the running or last solve), beside the status
@@ -450,7 +455,14 @@ class RunControls:
         """The buttons, the time-limit slider (``extra`` widgets after them) and the bar of
         the time used in a row."""
         return w.HBox(
-            [*self.buttons, self.time_limit_slider, *extra, self.progress],
+            [
+                *self.buttons,
+                self.time_limit_slider,
+                self.time_limit_entry.text,
+                self.time_limit_entry.message,
+                *extra,
+                self.progress,
+            ],
             layout=_row(margin=margin),
         )
 

@@ -76,11 +76,15 @@ class SearchView:
         with self.watch.edit():
             if grid is None or target.size == 0:
                 hm.x, hm.y, hm.z = [], [], []
+                hm.showscale = False
             else:
                 obj = grid.objective(target)
                 lo, hi = float(obj.min()), float(np.quantile(obj, 0.6))
                 hm.x, hm.y, hm.z = grid.x, grid.y, obj
                 hm.zmin, hm.zmax = lo, max(hi, lo + 1e-12)
+                hm.showscale = True  # the colour bar says what the colours mean
+                top = "" if hi >= float(obj.max()) else f"<br><sub>≥ {hi:.3g}: top colour</sub>"
+                hm.colorbar.title.text = f"‖F(x) − t‖₁{top}"
 
     def axes(self, s: Any) -> None:
         """The boxes panel's axes and design box for surrogate ``s``."""

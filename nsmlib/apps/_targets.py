@@ -10,6 +10,7 @@ import ipywidgets as w
 import numpy as np
 
 from nsmlib.apps._settings import REFRESH_S, SLIDER_WIDTH, _kernel_loop
+from nsmlib.apps._typed import TypedEntry
 
 
 def slider_limits(output_range: tuple[float, float]) -> tuple[float, float]:
@@ -45,10 +46,14 @@ class TargetSliders:
                 border="1px solid #e0e0e0",
                 width="fit-content",
                 max_width="100%",
-                min_height="188px",
+                min_height="200px",
             )
         )
         self.box.add_class("nsm-sliders")
+        #: what became of a value typed out of range (under the sliders)
+        self.message = w.HTML()
+        self.message.add_class("nsm-typed-message")
+        self.entries: list[TypedEntry] = []
 
     def build(self, values: np.ndarray, surrogate: Any, axis: np.ndarray, rng: tuple) -> None:
         """New sliders, born at ``values`` (a view may echo its first value back, and an echo
@@ -56,13 +61,20 @@ class TargetSliders:
         for s in self.sliders:
             s.unobserve(self._on_change, names="value")
             s.close()
+        for e in self.entries:
+            e.text.close()
         self.values = np.asarray(values, dtype=np.float64).reshape(-1).copy()
         self._output_range = rng
         vmin, vmax = self._limits(self.values)
         lo, hi = rng
         fmt = f".{max(2, 1 - int(np.floor(np.log10(max(hi - lo, 1e-9)))))}f"
         axis_name = surrogate.metadata.get("output_axis_name", "output")
-        self.sliders = []
+        self.sliders, self.entries = [], []
+        self.message.value = ""
+        digits = int(fmt[1:-1])
+        lo_int = max(abs(vmin), abs(vmax), 1.0)
+        chars = digits + 2 + int(np.floor(np.log10(lo_int))) + 1  # sign, integer part, point
+        entry_width = f"{8 * chars + 14}px"  # the widest value shown, never clipped
         for i, (a, v) in enumerate(zip(axis, self.values, strict=True)):
             sl = w.FloatSlider(
                 value=float(v),
@@ -70,7 +82,7 @@ class TargetSliders:
                 max=vmax,
                 step=None,  # any value: a preset's exact values must not be rounded
                 orientation="vertical",
-                readout=True,
+                readout=False,  # a typed value goes through the box under it (said if clamped)
                 readout_format=fmt,
                 continuous_update=True,
                 description=str(i),
@@ -80,7 +92,13 @@ class TargetSliders:
             sl.add_class("nsm-target-slider")
             sl.observe(self._on_change, names="value")
             self.sliders.append(sl)
-        self.box.children = tuple(self.sliders)
+            self.entries.append(
+                TypedEntry(sl, fmt=fmt, width=entry_width, message=self.message, name=f"t[{i}]")
+            )
+        self.box.children = tuple(
+            w.VBox([sl, e.text], layout=w.Layout(align_items="center", margin="0 1px"))
+            for sl, e in zip(self.sliders, self.entries, strict=True)
+        )
 
     def _limits(self, values: np.ndarray) -> tuple[float, float]:
         vmin, vmax = slider_limits(self._output_range)

@@ -21,8 +21,13 @@ too.
 
 Modes: ``milp`` (HiGHS alone, ``method="milp"``), ``hybrid`` (HiGHS fed by the neural adjoint
 running in a second process) and, where :data:`nsmlib.problem.METHODS` has it, ``bab``
-(nsmlib's own branch-and-bound).  Every mode starts from scratch (``start=None``) unless the
-*gradient start* box is ticked, so the hybrid's head start is visible.
+(nsmlib's own branch-and-bound).  By default every mode starts from a gradient design
+(the *gradient start* box, ticked): after at most :data:`BOUNDS_S` seconds of bounds and a
+fraction of a second of gradient search, the first incumbent is that design (source
+``gradient``), so a design shows within about two seconds.  Untick it and every mode starts
+from scratch (``start=None``): on the gray targets of the spectral surrogates the MILP alone
+then finds no design within the default 20 s, and the hybrid's designs come only once the
+adjoint's process has started and found one (seconds, more on a busy machine).
 
 The notebook ``apps/03-gap-watch.ipynb`` only creates and displays :class:`GapWatchApp`; the
 logic is tested without a browser::
@@ -68,6 +73,9 @@ MODES: dict[str, tuple[str, dict[str, Any]]] = {
 }
 #: incumbent sources with a marker trace in the gap panel
 SOURCES = ("milp", "adjoint", "bab", "gradient", "polish")
+#: seconds of LP tightening of the bounds (``auto``): the start (and so the first design) comes
+#: after the bounds, so a short budget shows a design within about two seconds
+BOUNDS_S = 2.0
 IDLE = "pick a mode and press <b>Start</b> to watch the incumbent and the bound close in"
 
 
@@ -97,7 +105,8 @@ class GapWatchApp(traitlets.HasTraits):
     bounds
         Bound method of the MILP (see :class:`~nsmlib.problem.InverseProblem`).
     gradient_start
-        Start from the gradient design instead of from scratch.
+        Start from the gradient design (the default: a design within seconds) instead of from
+        scratch.
 
     Attributes
     ----------
@@ -132,7 +141,7 @@ class GapWatchApp(traitlets.HasTraits):
         seed: int = 0,
         threads: int | None = 1,
         bounds: str = "auto",
-        gradient_start: bool = False,
+        gradient_start: bool = True,
     ) -> None:
         super().__init__()
         names = surrogates.names()
@@ -292,7 +301,9 @@ class GapWatchApp(traitlets.HasTraits):
 
         def solve(**run: Any) -> InversionResult:
             cons = s.design_constraints()
-            problem = InverseProblem(s.network, target, s.lower, s.upper, bounds=bounds, **cons)
+            problem = InverseProblem(
+                s.network, target, s.lower, s.upper, bounds=bounds, bounds_budget=BOUNDS_S, **cons
+            )
             return problem.solve(**opts, **run)
 
         key = problem_key(s.name, target)

@@ -151,7 +151,7 @@ class InversionApp(traitlets.HasTraits):
             options=[(label, key) for key, label in GRID_MODES.items()],
             value="integer",
             description="grid",
-            style={"button_width": "240px", "description_width": "35px"},
+            style={"button_width": "300px", "description_width": "35px"},
             layout=w.Layout(display="none"),
         )
         self.grid_toggle.add_class("nsm-grid-mode")
@@ -162,6 +162,8 @@ class InversionApp(traitlets.HasTraits):
         self._grid_objectives: dict[str, float] = {}
         self._grid_key: tuple | None = None
         self._problem: InverseProblem | None = None
+        #: ``(label, NetworkBounds)`` the last answer was found on (see :meth:`_bounds_used`)
+        self._used_bounds: tuple[str | None, Any] | None = None
         self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
         self.description, self.target_hint = p.description, p.hint
         self.sliders_box = self.target_sliders.box
@@ -172,6 +174,7 @@ class InversionApp(traitlets.HasTraits):
                 *p.rows(),
                 self.upload.row,
                 self.sliders_box,
+                self.target_sliders.message,
                 w.HBox([self.bounds_view.toggle, self.grid_toggle], layout=_row()),
                 c.row(margin="10px 0 0 0"),
                 c.status,
@@ -345,21 +348,43 @@ class InversionApp(traitlets.HasTraits):
             # ReLU); ``auto`` lets the portfolio pick (the branch-and-bound brings its own)
             chosen = {} if method == "auto" else {"method": "milp"}
             res = problem.solve(**opts, **chosen, **run)
-            left = time_left(started, opts["time_limit"])
-            if problem.bounds_pending and left > CHART_BOUNDS_MIN_S:
-                # enumeration and the branch-and-bound need none; the chart shows them anyway,
-                # within what is left of the limit (without time left it goes without)
-                problem.bounds_within(min(5.0, opts["time_limit"] / 4, left), run.get("stop"))
+            self._used_bounds = self._bounds_used(problem, res, started, opts, run.get("stop"))
             return rounded_result(res, s) if rounding else res
 
         self._limit = opts["time_limit"]
         self._solve_target, self._target_edited = target, False
         self.result, self.error, self.state = None, None, "solving"
         self.dashboard.clear_prediction()
-        self._problem = None
+        self._problem, self._used_bounds = None, None
         self.export.refresh()
         self.runner.start(solve)
         return self.runner.wait() if blocking else None
+
+    @staticmethod
+    def _bounds_used(problem, res, started, opts, stop) -> tuple[str, Any] | None:
+        """``(label, NetworkBounds)`` for the chart: the bounds the answer was found on, so
+        that the chart and the status line count the same unstable ReLUs.
+
+        The MILP uses :attr:`~nsmlib.problem.InverseProblem.bounds` (one binary per unstable
+        ReLU); the branch-and-bound (``auto``'s pick on a small box) builds no MILP, so it has
+        no binaries, and splits the input box from CROWN bounds on the whole box (its root),
+        computed again here (milliseconds).  Enumeration uses no bounds: the chart then shows
+        ``auto``'s bounds, labelled as not used, within what is left of the limit.
+        """
+        method = str(res.method)
+        if not problem.bounds_pending and res.bounds_method == problem.bounds.method:
+            return None, problem.bounds
+        if res.bounds_method == "crown" and res.binaries == 0:
+            from nsmlib.bounds import compute_bounds
+
+            lo, up = problem.space.bound_box()
+            return f"{method}: CROWN root", compute_bounds(problem.network, lo, up, "crown")
+        left = time_left(started, opts["time_limit"])
+        if problem.bounds_pending and left > CHART_BOUNDS_MIN_S:
+            problem.bounds_within(min(5.0, opts["time_limit"] / 4, left), stop)
+        if problem.bounds_pending:
+            return None
+        return f"not used by {method}", problem.bounds
 
     #: ask a running solve to stop; it returns the best design found so far (HiGHS stops at its
     #: next interrupt check, which can take a few seconds; the status line says "stopping")
@@ -393,9 +418,10 @@ class InversionApp(traitlets.HasTraits):
         self.dashboard.show(res, self.surrogate, self.picker.output_axis, self.preset_design)
         self.details.value = self._details_html(res)
         self.result, self.state = res, "done"
-        problem = self._problem
-        if problem is not None and not problem.bounds_pending:
-            self.bounds_view.add(self.bounds_view.method, problem.bounds)
+        used = self._used_bounds
+        if used is not None:
+            label, bounds = used
+            self.bounds_view.add(self.bounds_view.method, bounds, label)
         if "grid" in self.surrogate.design_constraints() and res.x is not None:
             key = (self.surrogate.name, self._solve_target.tobytes())
             if key != self._grid_key:
@@ -423,15 +449,31 @@ class InversionApp(traitlets.HasTraits):
         self.controls.render(self.state, self.error, self.result, IDLE, self._done_html)
 
     def _done_html(self, res: InversionResult) -> str:
-        unstable = ", ".join(str(int(u)) for u in res.unstable)
         stale = (
             " · <b style='color:#ff7f0e'>target edited since this solve: press Solve</b>"
             if self._target_edited
             else ""
         )
+        return f"{done_html(res)} · {self._binaries_html(res)}{self._grid_html()}{stale}"
+
+    @staticmethod
+    def _binaries_html(res: InversionResult) -> str:
+        """Binaries and unstable ReLUs, saying which bounds they count and why a method
+        without a MILP has no binaries."""
+        unstable = ", ".join(str(int(u)) for u in res.unstable)
+        method = str(res.method)
+        if res.binaries == 0 and method.startswith(("bab", "decomposition")):
+            return (
+                f"{html.escape(method)}: 0 binaries (no MILP: the branch-and-bound splits the"
+                f" input box instead) · unstable ReLUs per layer [{unstable}] under"
+                f" {html.escape(res.bounds_method)} bounds on the whole box (its root)"
+            )
+        if res.binaries == 0 and not res.unstable:
+            return f"{html.escape(method)}: 0 binaries (no MILP, no bounds used)"
         return (
-            f"{done_html(res)} · {res.binaries} binaries"
-            f" · unstable ReLUs per layer [{unstable}]{self._grid_html()}{stale}"
+            f"{html.escape(method)}: {res.binaries} binaries (one per unstable ReLU)"
+            f" · unstable ReLUs per layer [{unstable}] under {html.escape(res.bounds_method)}"
+            " bounds"
         )
 
     def _grid_html(self) -> str:

@@ -97,7 +97,12 @@ __all__ = [
 ]
 
 #: the first of these that is shipped is selected first
-DEFAULT_SURROGATES = ("metasurface-8cyl", "photonics-4shell")
+#: the first shipped one is the default: ``photonics-4shell`` certifies every default worst case
+#: (eps 1 % = 0.7 nm, 6 candidates) in under a second each (the whole search: 12.5 s, 6 of 6
+#: certified); the convolutional ``metasurface-8cyl`` certified 0 of 6 within 5 s each at its
+#: 1 % (gaps 2-8 % at 0.5 %, 0.2-1.2 % at 0.2 %, still 0 of 4 at 12 s each), and 3 of 3 only at
+#: eps 0.05 % of its range with 5-10 s each
+DEFAULT_SURROGATES = ("photonics-4shell", "metasurface-8cyl")
 #: worst-case method -> label (see :func:`nsmlib.robustness.worst_case`)
 METHODS: dict[str, str] = {"auto": "auto", "bab": "branch-and-bound", "milp": "MILP"}
 #: done status -> words of the status line

@@ -11,8 +11,10 @@ branch-and-bound) when the library has few enough subsets (2 of 44 inks: 946), e
 MILP; the status line says which.  The result shows the chosen inks as swatches, whether they are
 the painting's ground-truth pair, and each target spectrum against its reproduction.
 
-With ``targets=k`` every synthetic painting comes with ``k`` seeded random target pixels, so that
-*Solve* works at once (the notebook's default).
+With ``targets=k`` every synthetic painting comes with ``k`` target pixels where both of its
+true inks show (:meth:`SelectionApp.pick_both_inks`), so that *Solve* works at once and the
+chosen pair can be the true one (the notebook's default); the verdict says in words what
+matched and, where another ink stood in for a true one, why (:func:`explain_verdict`).
 
 The notebook ``apps/02-material-selection.ipynb`` only creates and displays
 :class:`SelectionApp`; the logic lives here and runs without a browser::
@@ -65,6 +67,10 @@ DEFAULT_LIBRARY = "spectral-44ink"
 DEFAULT_TIME_LIMIT = 60.0
 """Seconds per solve: the default painting case (3 pixels, 2 of 44 inks) certifies well within."""
 DEFAULT_K = 3
+#: the coverage of each true ink at the default target pixels (see ``pick_both_inks``)
+BOTH_INKS_MIN = 0.25
+#: seconds for fitting the painting's true pair to the targets (the verdict's comparison)
+TRUTH_FIT_S = 10.0
 PAINTING_SHAPE = (24, 32)
 REFRESH_S = 0.25
 
@@ -106,6 +112,11 @@ class SelectionApp:
         self.result: InversionResult | None = None
         self.error: BaseException | None = None
         self.truth: tuple[str, str] | None = None
+        self.coverages: np.ndarray | None = None
+        #: the painting's true pair fitted to the last solve's targets (``None``: not fitted)
+        self._truth_fit: InversionResult | None = None
+        #: the last verdict in words (what matched, what did not and why)
+        self.explanation = ""
         self._solve_args: tuple[np.ndarray, int] = (np.zeros((0, N_BANDS)), int(D))
         self._limit = float(time_limit)
         self._stage = ""
@@ -215,12 +226,46 @@ class SelectionApp:
             self.surrogate.simulator, shape=PAINTING_SHAPE, seed=int(self.seed_box.value)
         )
         self.set_image(p.image, truth=p.ink_names)
+        self.coverages = np.asarray(p.coverages, dtype=float)
         if self.auto_targets:
-            self.pick_random(int(self.k_box.value))
+            self.pick_both_inks(int(self.k_box.value))
             self.controls.show_idle(
                 f"synthetic painting {self.image.shape[0]}×{self.image.shape[1]} with "
-                f"{len(self.points)} random targets: press <b>Solve</b>, or pick others"
+                f"{len(self.points)} targets where both of its inks show (so the chosen pair "
+                "can be the true one): press <b>Solve</b>, or pick others"
             )
+
+    def pick_both_inks(self, k: int) -> None:
+        """Replace the targets by ``k`` pixels of the synthetic painting where both of its
+        true inks show (each at least :data:`BOTH_INKS_MIN` coverage), their mixing ratios
+        spread from one ink's side to the other's: pixels that tell the true pair from
+        others (a pixel of one ink alone lets any second ink match it)."""
+        self.runner.require_idle()
+        cov = getattr(self, "coverages", None)
+        if cov is None or self.truth is None:
+            raise ValueError("pixels of both inks need a synthetic painting")
+        k = max(1, int(k))
+        both = np.zeros(0, dtype=int)
+        for floor in (BOTH_INKS_MIN, 0.15, 0.05, 0.0):
+            both = np.argwhere(cov.min(axis=2) >= floor)
+            if len(both) >= k:
+                break
+        share = cov[both[:, 0], both[:, 1], 0] / np.maximum(
+            cov[both[:, 0], both[:, 1]].sum(1), 1e-12
+        )
+        order = np.argsort(share, kind="stable")
+        picks = (
+            np.round(np.linspace(0.15, 0.85, k) * (len(order) - 1)).astype(int)
+            if k > 1
+            else [len(order) // 2]
+        )
+        chosen: list[tuple[int, int]] = []
+        for j in picks:
+            p = (int(both[order[j], 0]), int(both[order[j], 1]))
+            if p not in chosen:
+                chosen.append(p)
+        self.points = chosen
+        self._draw_points()
 
     def set_image(self, image: np.ndarray, truth: tuple[str, str] | None = None) -> None:
         """Replace the painting by ``image`` ``(h, w, 31)``; clears the targets and result."""
@@ -328,9 +373,16 @@ class SelectionApp:
         s, tg, D = self.surrogate, self.targets, int(self.d_slider.value)
         limit, threads = clamp_time(self.time_limit), clamp_threads(self.threads)
 
+        truth = self._truth_indices()
+
         def solve(**run: Any) -> InversionResult:
+            self._truth_fit = None
             problem = InverseProblem(s.network, tg, s.lower, s.upper, select=D)
-            return problem.solve(time_limit=limit, threads=threads, **run)
+            res = problem.solve(time_limit=limit, threads=threads, **run)
+            if truth is not None and res.selected is not None and not _stopped(run):
+                # the true pair with its best coverages: what the verdict compares against
+                self._truth_fit = fit_pair(s, tg, truth, min(TRUTH_FIT_S, limit), threads)
+            return res
 
         self._clear_result()
         self._solve_args, self._limit = (tg, D), limit
@@ -342,6 +394,14 @@ class SelectionApp:
         "controls", "stop", "Ask the running solve to stop; the best selection so far is kept."
     )
     wait = Part("runner", "wait", "``wait(timeout=None)``: the result once the solve ended.")
+
+    def _truth_indices(self) -> list[int] | None:
+        if self.truth is None:
+            return None
+        names = list(self.surrogate.input_names)
+        if not all(n in names for n in self.truth):
+            return None
+        return [names.index(n) for n in self.truth]
 
     def _fail(self, err: BaseException) -> None:
         self.error = err
@@ -408,11 +468,14 @@ class SelectionApp:
         verdict = ""
         if truth is not None:
             ok = set(names) == truth
+            self.explanation = explain_verdict(self.truth, names, res, self._truth_fit)
             verdict = (
                 f"<div class='nsm-verdict' data-match='{str(ok).lower()}'>ground truth: "
                 f"{html.escape(' + '.join(self.truth))} · "
                 f"<b style='color:{'#2ca02c' if ok else '#ff7f0e'}'>"
-                f"{'match' if ok else 'no match'}</b></div>"
+                f"{'match' if ok else 'no match'}</b>"
+                f"<div class='nsm-verdict-why' style='color:#444;margin-top:4px'>"
+                f"{html.escape(self.explanation)}</div></div>"
             )
         self.swatches.value = swatches_html(names, colors, truth) + verdict
         self.controls.show(
@@ -435,6 +498,59 @@ class SelectionApp:
             fig.data[4].x, fig.data[4].y = joined(tg)
             fig.data[5].x, fig.data[5].y = joined(pred)
         self.reproduction.value = reproduction_html(tg, pred)
+
+
+def _stopped(run: dict) -> bool:
+    stop = run.get("stop")
+    return bool(stop is not None and stop.is_set())
+
+
+def fit_pair(
+    s: Any, targets: np.ndarray, inks: list[int], time_limit: float, threads: int | None
+) -> InversionResult:
+    """The best coverages of ``inks`` alone (every other ink at zero) for ``targets``."""
+    upper = np.zeros_like(np.asarray(s.upper, dtype=float))
+    upper[inks] = np.asarray(s.upper, dtype=float)[inks]
+    lower = np.minimum(np.asarray(s.lower, dtype=float), upper)
+    problem = InverseProblem(s.network, targets, lower, upper)
+    return problem.solve(time_limit=time_limit, threads=threads)
+
+
+def explain_verdict(
+    truth: tuple[str, ...], chosen: list[str], res: InversionResult, truth_fit: Any
+) -> str:
+    r"""The verdict in words: the true pair, the chosen inks, and why they differ (if so).
+
+    ``truth_fit``: the true pair's best fit to the same targets (:func:`fit_pair`), or
+    ``None``.  The objectives are :math:`\sum_j \|F(x^j) - t^j\|_1` over the targets'
+    31 bands each.
+    """
+    true, pick = " + ".join(truth), " + ".join(chosen) or "no ink"
+    if set(chosen) == set(truth):
+        return (
+            f"the painting's true pair is {true}; the MILP chose it: these pixels' spectra are "
+            f"reproduced to {res.objective:.3g} in total (L1 over all bands), and no other "
+            f"choice of inks does better{'' if res.status == 'optimal' else ' found so far'}."
+        )
+    missing = sorted(set(truth) - set(chosen))
+    extra = sorted(set(chosen) - set(truth))
+    swap = f"{', '.join(extra) or 'nothing'} in place of {', '.join(missing)}"
+    if truth_fit is None or truth_fit.x is None:
+        return f"the painting's true pair is {true}; the MILP chose {pick} ({swap})."
+    diff = float(np.max(np.abs(np.atleast_2d(res.prediction) - truth_fit.prediction)))
+    if res.objective <= truth_fit.objective + 1e-9:
+        return (
+            f"the painting's true pair is {true}; the MILP chose {pick}: {swap} reproduces "
+            f"these pixels' spectra within {diff:.3g} (per band) of the true pair's best "
+            f"reproduction, and fits them better ({res.objective:.3g} against "
+            f"{truth_fit.objective:.3g}: the surrogate is not the painting's simulator), so "
+            "these pixels cannot tell them apart; pick pixels where both true inks show."
+        )
+    return (
+        f"the painting's true pair is {true}; the MILP chose {pick} ({swap}), which fits "
+        f"worse ({res.objective:.3g} against the true pair's {truth_fit.objective:.3g}): the "
+        f"solve stopped ({res.status}) before it found the true pair."
+    )
 
 
 def _stage(problem: InverseProblem) -> str:

@@ -378,6 +378,15 @@ EXPLORER_PANELS = {"tree": ("xaxis", "yaxis", 0), "progress": ("xaxis2", "yaxis2
                    "boxes": ("xaxis3", "yaxis3", 2)}  # fmt: skip
 
 
+#: the colour bar of the boxes panel's objective (shown under a two-input search): right of
+#: the panel, below the legend
+OBJECTIVE_COLORBAR = {
+    "title": {"text": "‖F(x) − t‖₁", "side": "right"},
+    "x": 1.02, "xanchor": "left", "y": 0.0, "yanchor": "bottom", "len": 0.46,
+    "thickness": 14,
+}  # fmt: skip
+
+
 def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 900) -> go.Figure:
     """The empty figure of App 4: the tree on top, progress and boxes below.
 
@@ -435,6 +444,7 @@ def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 90
         fig.add_trace(tr, row=2, col=1)
     fig.add_trace(
         go.Heatmap(name="objective", x=[], y=[], z=[], colorscale="Viridis", showscale=False,
+                   colorbar=OBJECTIVE_COLORBAR,
                    hovertemplate="x0=%{x:.3f}<br>x1=%{y:.3f}<br>objective %{z:.4g}<extra></extra>"),
         row=2, col=2,
     )  # fmt: skip
@@ -467,8 +477,16 @@ def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 90
         height=height,
         hovermode="closest",
         clickmode="event",
-        margin={"l": 60, "r": 30, "t": 50, "b": 50},
-        legend={"orientation": "h", "x": 0.0, "y": 1.06},
+        margin={"l": 60, "r": 150, "t": 50, "b": 50},
+        # right of the tree, off its nodes (the colour bar sits right of the boxes below)
+        legend={
+            "orientation": "v",
+            "x": 1.02,
+            "xanchor": "left",
+            "y": 1.0,
+            "yanchor": "top",
+            "title": {"text": "box status"},
+        },
         showlegend=True,
     )
     fig.update_xaxes(visible=False, row=1, col=1)

@@ -158,3 +158,22 @@ def test_the_tree_grows_while_the_search_runs():
     assert res is not None and res.tree is not None
     assert seen_live > 1, "no tree drawn before the search ended"
     assert seen_live <= len(res.tree)
+
+
+def test_heatmap_has_a_colour_bar_and_the_legend_is_off_the_tree():
+    app = BranchingExplorerApp()  # the default: a two-input surrogate, objective drawn
+    fig = app.figure
+    hm = _fig(app)["objective"]
+    assert len(hm.z) > 0 and hm.showscale is True
+    assert hm.colorbar.title.text.startswith("‖F(x) − t‖₁")
+    # the colour bar and the legend sit right of every plot domain, so on no node or box
+    right = max(fig.layout[a].domain[1] for a in ("xaxis", "xaxis2", "xaxis3"))
+    assert hm.colorbar.x > right and hm.colorbar.xanchor == "left"
+    legend = fig.layout.legend
+    assert legend.x > right and legend.xanchor == "left"
+    # stacked: the legend top right, the colour bar bottom right
+    assert legend.yanchor == "top" and hm.colorbar.yanchor == "bottom"
+    assert hm.colorbar.y + hm.colorbar.len <= legend.y - 0.3
+    assert fig.layout.margin.r >= 120  # room for them inside the figure
+    app.select_surrogate("spectral-4ink")  # four inputs: no heatmap, no colour bar
+    assert _fig(app)["objective"].showscale is False

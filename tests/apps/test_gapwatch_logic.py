@@ -25,7 +25,7 @@ DEMO = "demo-peaks-4"
 
 @pytest.fixture(scope="module")
 def app() -> GapWatchApp:
-    return GapWatchApp(DEMO, time_limit=10)
+    return GapWatchApp(DEMO, time_limit=10, gradient_start=False)  # from scratch
 
 
 def _figure(app: GapWatchApp) -> dict:
@@ -168,7 +168,7 @@ FAST = "demo-peaks-2"  # the MILP alone certifies a reachable target in well und
 
 @pytest.fixture(scope="module")
 def fast() -> GapWatchApp:
-    return GapWatchApp(FAST, time_limit=10)
+    return GapWatchApp(FAST, time_limit=10, gradient_start=False)
 
 
 def _overlay(app: GapWatchApp, k: int) -> dict[str, list[float]]:
@@ -304,3 +304,19 @@ def test_time_to_best_and_the_history_alone():
     assert not h.set_problem(a) and h.set_problem(b) is False  # nothing kept: nothing to clear
     with pytest.raises(ValueError):
         RunHistory(limit=0)
+
+
+def test_default_run_shows_a_design_at_once():
+    """The default (spectral-4ink, gray 0.45, MILP alone) starts from the gradient design: the
+    first incumbent of the trace is that design, within seconds (measured: 1.7 s on a busy
+    2-core machine; from scratch the MILP alone found none in 20 s)."""
+    app = GapWatchApp(time_limit=6)  # the notebook's defaults but a shorter time limit
+    assert app.gradient_start and app.mode == "milp" and app.surrogate.name == "spectral-4ink"
+    assert app.solve_options()["start"] == "gradient"
+    res = app.run(blocking=True)
+    assert res is not None, app.status.value
+    first = next(p for p in res.trace if np.isfinite(p.incumbent))
+    assert first.source == "gradient", [(p.seconds, p.incumbent, p.source) for p in res.trace]
+    assert first.seconds <= 5.0  # the requirement is about time: bounds 2 s at most, then it
+    assert np.isfinite(res.objective) and res.x is not None
+    assert first.seconds in list(_figure(app)[hp.marker_name("gradient")].x)

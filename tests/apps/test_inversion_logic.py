@@ -304,3 +304,53 @@ def test_discrete_cases_close_a_real_gap(name, method):
     assert bounds and bounds[-1] > 0.0 and res.gap < 1.0, res.summary()
     assert res.bound <= res.objective + 1e-9
     assert np.allclose(app.dashboard.trace(rp.BOUND).y[-1], res.bound, rtol=1e-6) or res.certified
+
+
+# ------------------------------------------------------------------------------------------
+# defaults that teach (issue 27)
+# ------------------------------------------------------------------------------------------
+
+
+def test_default_status_and_chart_count_the_same_relus():
+    app = InversionApp(threads=1)
+    res = app.solve(blocking=True)
+    assert res.status == "optimal"
+    # the chart shows the bounds the answer was found on: the status line's counts
+    chart_unstable = [c["unstable"] for c in app.bounds_view.counts()[app.bounds_method]]
+    assert chart_unstable == [int(u) for u in res.unstable]
+    m = re.search(r"unstable ReLUs per layer \[([0-9, ]+)\]", app.status.value)
+    assert m and [int(v) for v in m.group(1).split(",")] == chart_unstable
+    title = app.bounds_view.chart.layout.title.text
+    assert f"{sum(chart_unstable)} = {' + '.join(map(str, chart_unstable))}" in title
+    if res.binaries == 0:  # the branch-and-bound answered: the status says why no binaries
+        assert res.method.startswith("bab")
+        assert "0 binaries (no MILP" in app.status.value and "root" in app.status.value
+        assert "CROWN root" in title
+    else:
+        assert res.binaries == sum(chart_unstable)
+
+
+def test_a_typed_value_out_of_range_is_said():
+    app = InversionApp(threads=1)
+    entry = app.controls.time_limit_entry
+    top = app.time_limit_slider.max
+    msg = entry.type("1e9")
+    assert msg == f"1e9 is above the upper limit {top:g}; set to {top:g}"
+    assert app.time_limit_slider.value == top and "1e9 is above" in entry.message.value
+    assert entry.type("-5") == "-5 is below the lower limit 1; set to 1"
+    assert app.time_limit_slider.value == 1
+    assert "not a number" in entry.type("abc") and app.time_limit_slider.value == 1
+    assert entry.type("7") == "" and app.time_limit == 7 and entry.message.value == ""
+    # the target's boxes: said the same way, and the value reaches the target
+    t = app.target_sliders.entries[2]
+    hi = app.sliders[2].max
+    assert t.type("1e9") == f"1e9 is above the upper limit {hi:g}; set to {hi:g}"
+    assert app.target[2] == hi and app.preset_picker.value == "custom"
+    assert "t[2]: 1e9 is above" in app.target_sliders.message.value
+    # the readout boxes are wide enough for the widest value, sign included
+    width = int(t.text.layout.width.removesuffix("px"))
+    widest = max(len(format(v, t.fmt)) for v in (app.sliders[2].min, hi))
+    assert width >= 8 * widest + 8
+    # the bound labels fit their buttons
+    longest = max(len(label) for label, _ in app.bounds_view.toggle.options)
+    assert int(app.bounds_view.toggle.style.button_width.removesuffix("px")) >= 8 * longest + 16

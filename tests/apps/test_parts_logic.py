@@ -312,7 +312,11 @@ def test_sliders_tell_edits_from_code():
     s = surrogates.load("demo-peaks-2")
     axis = np.arange(s.network.output_size, dtype=float)
     sliders.build(np.full(16, 0.3), s, axis, (0.0, 1.0))
-    assert len(sliders.sliders) == 16 and sliders.box.children == tuple(sliders.sliders)
+    assert len(sliders.sliders) == 16 and len(sliders.box.children) == 16
+    # each slider over its typed-value box (which says when a typed value is out of range)
+    assert [c.children for c in sliders.box.children] == [
+        (sl, e.text) for sl, e in zip(sliders.sliders, sliders.entries, strict=True)
+    ]
     sliders.move(np.linspace(-1.0, 2.0, 16))  # code moves them, the range widens
     assert edits == [] and sliders.sliders[0].min <= -1.0 and sliders.sliders[-1].max >= 2.0
     assert [sl.value for sl in sliders.sliders] == pytest.approx(np.linspace(-1.0, 2.0, 16))

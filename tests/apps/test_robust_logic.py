@@ -186,3 +186,19 @@ def test_a_new_target_clears_the_search(app, searched):
     assert all(len(tr.x) == 0 for tr in app.figure.data if tr.name != rb.SIZE_KEY)
     assert app.details.value == "" and "data-state='idle'" in app.status.value
     assert np.allclose(app.target, app.surrogate.network.forward(app.preset_design))
+
+
+@pytest.mark.slow
+def test_the_default_search_certifies_at_least_half():
+    """The notebook's defaults (surrogate None, eps None, 6 candidates, 5 s per worst case):
+    measured 6 of 6 certified, 12.5 s for the whole search on photonics-4shell (on the
+    convolutional metasurface-8cyl: 0 of 6)."""
+    app = RobustDesignsApp(count=6, time_limit=5)
+    assert app.surrogate.name == app_module.DEFAULT_SURROGATES[0] == NET
+    res = app.run(blocking=True)
+    assert res is not None, app.status.value
+    assert len(res.rows) >= 3 and 2 * res.certified >= len(res.rows), [
+        (r.get("status"), r.get("gap")) for r in res.rows
+    ]
+    m = re.search(r"data-certified='(\d+)'", app.status.value)
+    assert m and int(m.group(1)) == res.certified

@@ -123,3 +123,26 @@ def test_upload_through_app():
     # the FileUpload widget path (ipywidgets 8 value: tuple of dicts)
     app._on_upload({"new": ({"name": "bad.txt", "content": memoryview(b"x")},)})
     assert "not a .npy" in app.status.value
+
+
+def test_default_pixels_give_a_verdict_worth_reading():
+    app = SelectionApp(targets=3, threads=1)  # the notebook's default
+    truth = list(app.truth)
+    assert len(app.points) == 3
+    for r, c in app.points:  # pixels where both true inks show
+        assert np.all(app.coverages[r, c] >= 0.25)
+    res = app.solve(blocking=True)
+    assert res is not None and res.status == "optimal", app.error
+    chosen = {app.surrogate.input_names[i] for i in res.selected}
+    assert chosen == set(truth)
+    assert "data-match='true'" in app.swatches.value
+    assert app.explanation.startswith(f"the painting's true pair is {' + '.join(truth)}")
+    assert "the MILP chose it" in app.explanation and "nsm-verdict-why" in app.swatches.value
+    # pixels where one true ink barely shows: another ink stands in, and the words say why
+    app.pick_random(3, seed=0)
+    res = app.solve(blocking=True)
+    chosen = [app.surrogate.input_names[i] for i in res.selected]
+    assert res.status == "optimal" and set(chosen) != set(truth)  # seeded: blue 3 at 8 %
+    assert "data-match='false'" in app.swatches.value
+    assert "in place of" in app.explanation and "of the true pair" in app.explanation
+    assert f"the MILP chose {' + '.join(chosen)}" in app.explanation
