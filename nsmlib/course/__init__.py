@@ -17,7 +17,8 @@ parameters cell sets ``SOLUTIONS = True`` (papermill does so in ``make test``).
 from __future__ import annotations
 
 from nsmlib.course.exercises import ExerciseError, Expect, check
-from nsmlib.course.paper import PAPER, Beside, Ours, PaperExperiment, PaperNumber, Row, beside
+from nsmlib.course.paper import Beside, Ours, Row, beside
+from nsmlib.course.stated import PAPER, PaperExperiment, PaperNumber
 
 __all__ = [
     "PAPER",

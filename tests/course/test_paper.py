@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from nsmlib.course import PAPER, Ours, beside
-from nsmlib.course.paper import STATUSES
+from nsmlib.course.stated import STATUSES
 from nsmlib.result import InversionResult
 
 
