@@ -134,11 +134,13 @@ def _invert_options(args) -> dict:
     }
 
 
-def _progress_printer(enabled: bool):
+def _progress_printer():
     """With ``NSMLIB_PROGRESS=1``, a progress callback that writes each event of the solve as
     one line on stderr (``nsmlib: progress seconds=... incumbent=... bound=... source=...``,
     flushed at once: a script driving the command sees that it is solving); else ``None``."""
-    if not enabled:
+    import os
+
+    if os.environ.get("NSMLIB_PROGRESS") != "1":
         return None
 
     def show(pt) -> None:
@@ -157,7 +159,6 @@ def _cmd_invert(args) -> int:
     ``--json``) with status ``interrupted``, and the exit status is ``130``; a second Ctrl-C
     quits at once (``main``'s ``KeyboardInterrupt`` clause).  ``NSMLIB_PROGRESS=1`` writes
     each progress event on stderr (:func:`_progress_printer`)."""
-    import os
 
     from nsmlib.io.vectors import read_vector
     from nsmlib.methods.interrupt import sigint_stops
@@ -179,7 +180,7 @@ def _cmd_invert(args) -> int:
         constraints = _design_kwargs(args, net.input_size)
         lower, upper = _box(args.lower, "lower bound"), _box(args.upper, "upper bound")
         problem = InverseProblem(net, target, lower, upper, args.bounds, **constraints)
-        progress = _progress_printer(os.environ.get("NSMLIB_PROGRESS") == "1")
+        progress = _progress_printer()
         result = problem.solve(**opts, stop=stop, on_progress=progress)
     report = None
     if args.html is not None:  # written before anything is printed: a failure prints one error
@@ -369,7 +370,6 @@ def _print_batch_summary(args, summary: dict) -> None:
 def _cmd_robustness(args) -> int:
     """``nsmlib robustness``; Ctrl-C and ``NSMLIB_PROGRESS=1`` as for ``invert``
     (:func:`_cmd_invert`): the worst design so far, status ``interrupted``, exit ``130``."""
-    import os
 
     from nsmlib.io.vectors import read_vector
     from nsmlib.methods.interrupt import sigint_stops
@@ -388,7 +388,7 @@ def _cmd_robustness(args) -> int:
             method=args.method,
             relative=args.relative,
             stop=stop,
-            on_progress=_progress_printer(os.environ.get("NSMLIB_PROGRESS") == "1"),
+            on_progress=_progress_printer(),
             **opts,
         )
     if args.json:

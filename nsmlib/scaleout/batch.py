@@ -154,11 +154,7 @@ class ResultsFile:
                 break
             chunks.append(chunk)
             offset += len(chunk)
-        data = b"".join(chunks)
-        if data and not data.endswith(b"\n"):
-            keep = data.rfind(b"\n") + 1
-            os.ftruncate(fd, keep)
-            data = data[:keep]
+        data = _whole_lines(b"".join(chunks), lambda keep: os.ftruncate(fd, keep))
         done, self.ignored = _scan(data, rows)
         return done
 
@@ -299,6 +295,16 @@ def _probe_space(folder: Path, path: Path, name: str) -> None:
             os.unlink(probe)
 
 
+def _whole_lines(data: bytes, truncate) -> bytes:
+    """``data`` without a last line cut short by a crash (no newline), which ``truncate(size)``
+    also cuts from the file, so that the next line starts on a line of its own."""
+    if data and not data.endswith(b"\n"):
+        keep = data.rfind(b"\n") + 1
+        truncate(keep)
+        return data[:keep]
+    return data
+
+
 def _scan(data: bytes, rows: int | None = None) -> tuple[set[int], int]:
     """The indices of the readable lines of ``data`` and how many lines could not be read."""
     done: set[int] = set()
@@ -347,11 +353,7 @@ def done_indices(path: Path) -> set[int]:
     path = Path(path)
     if not path.is_file():
         return set()
-    data = path.read_bytes()
-    if data and not data.endswith(b"\n"):
-        keep = data.rfind(b"\n") + 1
-        os.truncate(path, keep)
-        data = data[:keep]
+    data = _whole_lines(path.read_bytes(), lambda keep: os.truncate(path, keep))
     return _scan(data)[0]
 
 
