@@ -41,8 +41,11 @@ serve: $(STAMP)
 	@NSM_SERVED=1 NSM_TOKEN='$(TOKEN)' NSM_IDLE='$(IDLE)' NSM_MAX_SOLVE='$(MAX_SOLVE)' \
 	  $(BIN)/python -m voila --no-browser --port=$(PORT) --Voila.config_file_paths=serve apps
 
+# the notebooks run beside NSM_TEST_LOAD busy processes, as on a class server in a lab
+NSM_TEST_LOAD ?= 2
+
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -ra
+	NSM_TEST_LOAD='$(NSM_TEST_LOAD)' $(BIN)/python -m pytest -q -ra
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -q -ra -m "not slow and not browser"

@@ -8,6 +8,10 @@ left without a solution fails its check), in a kernel named
 if any cell raises: the notebooks' ``assert`` cells are part of the test suite.  The executed
 copy goes to a temporary directory; the committed notebook is never touched.
 
+With ``NSM_TEST_LOAD=n`` (``make test`` sets 2) the notebooks run beside ``n`` CPU-bound
+processes (:func:`nsmlib.course.load.busy`), as on a class server during a lab: no notebook's
+check may depend on having the machine to itself.
+
 A second test keeps the committed notebooks clean: no outputs, no execution counts, a
 ``python3`` kernelspec and a ``parameters`` cell.  A third checks that each is a lesson: two or
 more exercises (a cell tagged ``exercise`` with a ``...`` to replace, a hidden cell tagged
@@ -21,6 +25,8 @@ import os
 from pathlib import Path
 
 import pytest
+
+from nsmlib.course.load import busy, load_from_env
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOK_DIR = REPO / "notebooks"
@@ -48,12 +54,21 @@ def _params(notebooks: list[Path]) -> list:
     ]
 
 
+@pytest.fixture(scope="module")
+def machine_load():
+    """``NSM_TEST_LOAD`` busy processes for the notebooks of this module (none when unset)."""
+    with busy(load_from_env()) as procs:
+        yield procs
+
+
 def _load(path: Path) -> dict:
     return json.loads(path.read_text(encoding="utf-8"))
 
 
 @pytest.mark.parametrize("notebook", _params(NOTEBOOKS))
-def test_notebook_runs(notebook: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_notebook_runs(
+    notebook: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, machine_load: list
+) -> None:
     pm = pytest.importorskip(
         "papermill", reason="papermill is not installed (pip install -e '.[test]')"
     )
@@ -85,6 +100,7 @@ def test_notebook_runs(notebook: Path, tmp_path: Path, monkeypatch: pytest.Monke
         if o.get("output_type") == "error"
     ]
     assert not errors, errors
+    assert all(p.poll() is None for p in machine_load), "a busy process stopped during the run"
 
 
 @pytest.mark.parametrize("notebook", [pytest.param(nb, id=nb.name) for nb in NOTEBOOKS])
@@ -106,6 +122,19 @@ def test_notebook_is_committed_clean(notebook: Path) -> None:
     assert any(line.startswith("SOLUTIONS = False") for line in lines), (
         f"{notebook.name}: the parameters cell sets SOLUTIONS = False (the students' default)"
     )
+
+
+@pytest.mark.parametrize("notebook", [pytest.param(nb, id=nb.name) for nb in NOTEBOOKS])
+def test_papermill_reads_every_parameter(notebook: Path) -> None:
+    pm = pytest.importorskip("papermill")
+    cell = next(c for c in _load(notebook)["cells"] if "parameters" in _tags(c))
+    names = {
+        line.split("=")[0].strip()
+        for line in "".join(cell["source"]).splitlines()
+        if line[:1].isidentifier() and "=" in line
+    }
+    found = set(pm.inspect_notebook(str(notebook)))
+    assert names <= found, f"{notebook.name}: papermill cannot read {sorted(names - found)}"
 
 
 def _tags(cell: dict) -> list[str]:

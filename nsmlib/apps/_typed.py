@@ -20,9 +20,10 @@ def _num(v: float) -> str:
     return format(float(v), ".6g")
 
 
-def check_typed(text: str, lo: float, hi: float) -> tuple[float | None, str]:
+def check_typed(text: str, lo: float, hi: float, integer: bool = False) -> tuple[float | None, str]:
     """The value of the typed ``text`` within ``[lo, hi]`` and the message saying what was
-    done with it (``""`` for a number in range; ``None`` for no number at all)."""
+    done with it (``""`` for a number in range; ``None`` for no number at all).  With
+    ``integer``, a value between whole numbers is rounded to the nearest and said."""
     raw = str(text).strip()
     try:
         v = float(raw)
@@ -30,6 +31,9 @@ def check_typed(text: str, lo: float, hi: float) -> tuple[float | None, str]:
         return None, f"{raw!r} is not a number; value kept"
     if v != v:  # NaN
         return None, f"{raw!r} is not a number; value kept"
+    if integer and lo <= v <= hi and v != round(v):
+        n = int(round(v))
+        return float(n), f"{raw} is not a whole number; set to {n}"
     if v > hi:
         return float(hi), f"{raw} is above the upper limit {_num(hi)}; set to {_num(hi)}"
     if v < lo:
@@ -43,7 +47,8 @@ class TypedEntry:
     Parameters
     ----------
     slider
-        The slider (its own readout is turned off).
+        The slider (its own readout is turned off); an :class:`ipywidgets.IntSlider` takes
+        whole numbers only (``fmt`` ``"d"`` shows them).
     fmt
         Format of the value shown in the box.
     width
@@ -59,7 +64,7 @@ class TypedEntry:
 
     def __init__(
         self,
-        slider: w.FloatSlider,
+        slider: w.FloatSlider | w.IntSlider,
         fmt: str = ".6g",
         width: str = "64px",
         message: w.HTML | None = None,
@@ -67,9 +72,10 @@ class TypedEntry:
         on_message: Callable[[str], Any] | None = None,
     ) -> None:
         self.slider, self.fmt, self.name = slider, fmt, name
+        self.integer = isinstance(slider, w.IntSlider)
         slider.readout = False
         self.text = w.Text(
-            value=format(float(slider.value), fmt),
+            value=self._format(slider.value),
             continuous_update=False,  # read on Enter or when the box loses focus
             layout=w.Layout(width=width),
         )
@@ -86,10 +92,13 @@ class TypedEntry:
         if not self._busy:
             self._show(change["new"])
 
+    def _format(self, value: float) -> str:
+        return format(int(value) if self.integer else float(value), self.fmt)
+
     def _show(self, value: float) -> None:
         self._busy = True
         try:
-            self.text.value = format(float(value), self.fmt)
+            self.text.value = self._format(value)
         finally:
             self._busy = False
 
@@ -101,11 +110,11 @@ class TypedEntry:
     def type(self, text: str) -> str:
         """Enter ``text`` as typed into the box; returns the message (``""`` when in range)."""
         sl = self.slider
-        value, msg = check_typed(text, sl.min, sl.max)
+        value, msg = check_typed(text, sl.min, sl.max, integer=self.integer)
         if value is not None:
             self._busy = True
             try:
-                sl.value = value
+                sl.value = int(value) if self.integer else value
             finally:
                 self._busy = False
         self._show(sl.value)

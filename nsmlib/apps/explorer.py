@@ -50,6 +50,7 @@ from nsmlib.apps._runner import REDRAW_S as REDRAW_S  # public here too
 from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html
 from nsmlib.apps._search_view import SearchView, info_html, step_html
 from nsmlib.apps._settings import Part, _row
+from nsmlib.apps._typed import TypedEntry
 from nsmlib.plots import bab as bp
 from nsmlib.problem import BAB_MAX_INPUTS, InverseProblem
 from nsmlib.result import InversionResult, TracePoint
@@ -186,14 +187,21 @@ class BranchingExplorerApp(traitlets.HasTraits):
         self.description = p.description
         self.run_button, self.stop_button, self.reset_button = c.buttons
         self.time_limit_slider, self.status = c.time_limit_slider, c.status
-        steps = [self.play, self.prev_button, self.step_slider, self.next_button, self.node_box]
+        steps = [
+            self.play,
+            self.prev_button,
+            self.step_slider,
+            self.step_entry.text,
+            self.next_button,
+            self.node_box,
+        ]
         self.export = ExportBar(self._export_context)
         self.widget = AppBox(
             [
                 *p.rows(hint=False),
                 c.row(),
                 c.status,
-                w.HBox([*steps, self.step_label], layout=_row()),
+                w.HBox([*steps, self.step_label, self.step_entry.message], layout=_row()),
                 self.view.watch.box,
                 self.info,
                 self.export.row,
@@ -217,6 +225,9 @@ class BranchingExplorerApp(traitlets.HasTraits):
             style={"description_width": "40px"},
         )
         self.step_slider.add_class("nsm-step")
+        # the slider's own readout would clamp a typed step in silence: a box that says it
+        self.step_entry = TypedEntry(self.step_slider, fmt="d", width="56px", name="step")
+        self.step_entry.text.add_class("nsm-step-typed")
         w.jslink((self.play, "value"), (self.step_slider, "value"))
         traitlets.link((self, "step"), (self.step_slider, "value"))
         self.prev_button = w.Button(description="Prev", icon="step-backward", disabled=True)

@@ -48,6 +48,7 @@ from nsmlib.apps._inks import (
 from nsmlib.apps._limits import clamp_threads, clamp_time
 from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html, state_html
 from nsmlib.apps._settings import Part, _row
+from nsmlib.apps._typed import TypedEntry
 from nsmlib.methods import SolveOptions, choose
 from nsmlib.physics import halftone
 from nsmlib.physics.colorimetry import spectra_to_hex, spectra_to_srgb
@@ -142,6 +143,9 @@ class SelectionApp:
             w.IntSlider(value=D, min=1, max=4, description="D (inks)", continuous_update=False),
             "nsm-d",
         )
+        # the slider's own readout would clamp a typed 9 in silence: a box that says it
+        self.d_entry = TypedEntry(self.d_slider, fmt="d", width="40px", name="D")
+        self.d_entry.text.add_class("nsm-d-typed")
         self.seed_box = cls(
             w.BoundedIntText(
                 value=seed, min=0, max=2**31 - 1, description="seed", layout=w.Layout(width="160px")
@@ -186,7 +190,16 @@ class SelectionApp:
         self.export = ExportBar(self._export_context)
         self.widget = AppBox(
             [
-                w.HBox([self.library_picker, self.d_slider, self.seed_box], layout=_row()),
+                w.HBox(
+                    [
+                        self.library_picker,
+                        self.d_slider,
+                        self.d_entry.text,
+                        self.seed_box,
+                        self.d_entry.message,
+                    ],
+                    layout=_row(),
+                ),
                 w.HBox(
                     [self.k_box, self.random_button, self.clear_button, self.upload],
                     layout=_row(),

@@ -38,6 +38,7 @@ def neural_adjoint(
     time_budget: float | None = None,
     seed: int = 0,
     device: str = "cpu",
+    threads: int | None = 1,
     **constraints,
 ) -> InversionResult | list[InversionResult]:
     """Neural-adjoint inverse design of one target or of a batch of targets.
@@ -67,6 +68,9 @@ def neural_adjoint(
         Wall seconds after which the descent stops (``None``: no limit).
     device
         ``"cpu"`` (default), ``"cuda"`` or ``"auto"``.
+    threads
+        torch's threads for the descent (default 1: more only slow these small batches, and
+        badly on a busy machine; ``None`` leaves torch's setting, :mod:`nsmlib.torch_threads`).
     """
     t0 = time.perf_counter()
     net = read_network(network)
@@ -95,6 +99,7 @@ def neural_adjoint(
         time_budget=time_budget,
         seed=seed,
         device=device,
+        threads=threads,
         on_improve=on_improve if len(targets) == 1 else None,
         rows=_rows(space),
     )

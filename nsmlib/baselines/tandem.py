@@ -27,6 +27,7 @@ from nsmlib.design import as_design_space
 from nsmlib.heuristics.adam import Adam
 from nsmlib.heuristics.adjoint import torch_device
 from nsmlib.io import read_network
+from nsmlib.torch_threads import uses_torch_threads
 
 
 @dataclass
@@ -70,6 +71,7 @@ class TandemModel:
         return out if raw.ndim == 2 else out[0]
 
 
+@uses_torch_threads
 def train_tandem(
     network,
     lower=0.0,
@@ -83,6 +85,7 @@ def train_tandem(
     seed: int = 0,
     device: str = "cpu",
     progress: bool = False,
+    threads: int | None = 1,
     **constraints,
 ) -> TandemModel:
     """Train the inverse network of the tandem through the frozen ``network``.
@@ -97,6 +100,9 @@ def train_tandem(
         Adam training schedule.
     progress
         Show a tqdm bar over epochs.
+    threads
+        torch's threads while training (default 1; ``None``: torch's own setting,
+        :mod:`nsmlib.torch_threads`).
     """
     import torch
     from torch import nn

@@ -84,14 +84,16 @@ def compute_bounds(
     Parameters
     ----------
     cache
-        Reuse (and store) results of the costly methods from the on-disk cache.
+        Reuse (and store) results of the costly methods from the on-disk cache (not when
+        ``start`` bounds are given: the result then depends on them).
     options
-        Passed to the method (``time_budget``, ``space``, ``t_max``, ``client``, ``progress``).
+        Passed to the method (``time_budget``, ``space``, ``t_max``, ``client``, ``progress``;
+        ``start`` for ``"milp"``: box bounds to tighten from, see :func:`milp_bounds`).
     """
     fn = BOUND_METHODS.get(method)
     if fn is None:
         raise InputError(f"unknown bound method {method!r}; choose one of {sorted(BOUND_METHODS)}")
-    if cache and method in CACHED:
+    if cache and method in CACHED and options.get("start") is None:
         from nsmlib.bounds.cache import cached
 
         return cached(fn, network, lower, upper, method, options)

@@ -93,6 +93,31 @@ def _solve_neuron(
     return j, low, up, both and lo.status == "optimal" and hi.status == "optimal"
 
 
+def _checked_start(network, lower, upper, start: NetworkBounds) -> NetworkBounds:
+    """``start`` when it holds on this box: box bounds (no design constraints) of the same box
+    and network shape."""
+    if not isinstance(start, NetworkBounds):
+        raise InputError(f"start must be NetworkBounds (compute_bounds' result), got {start!r}")
+    if start.method not in START_METHODS:
+        raise InputError(
+            f"start bounds by {start.method!r} may hold only on a design space: give bounds by "
+            f"one of {START_METHODS}, which hold on the whole box"
+        )
+    n = network.input_size
+    lo = np.broadcast_to(np.asarray(lower, dtype=np.float64), (n,))
+    up = np.broadcast_to(np.asarray(upper, dtype=np.float64), (n,))
+    if not (np.array_equal(start.input_lower, lo) and np.array_equal(start.input_upper, up)):
+        raise InputError("start bounds were computed on another box than [lower, upper]")
+    shapes = [(layer.out_features,) for layer in network.layers]
+    if [x.shape for x in start.lower] != shapes or [x.shape for x in start.upper] != shapes:
+        raise InputError("start bounds belong to a network with other layer sizes")
+    return start
+
+
+#: bound methods whose results hold on the whole box, and so may start the MILP tightening
+START_METHODS = ("ibp", "crown", "lp")
+
+
 def milp_bounds(
     network,
     lower,
@@ -103,6 +128,7 @@ def milp_bounds(
     time_budget: float | None = None,
     progress: bool = False,
     stop=None,
+    start: NetworkBounds | None = None,
     **unknown,
 ) -> NetworkBounds:
     """Interval -> LP -> MILP tightening; MILP only for neurons still unstable.
@@ -123,12 +149,20 @@ def milp_bounds(
     stop
         A :class:`threading.Event`: once set, no further LP or MILP starts (and a running MILP
         solved here is interrupted), as when the budget is spent.
+    start
+        Box bounds already computed on this same box (method ``"ibp"``, ``"crown"`` or
+        ``"lp"``, e.g. ``compute_bounds(net, lower, upper, "lp")``): the tightening starts from
+        them and the LP stage is skipped.  Bounds of another box, or of another method, are
+        refused (they may not hold here).
     """
     t0 = time.perf_counter()
     t_max = validate.positive(t_max, "t_max")
     if "jobs" in unknown:
         raise InputError("milp bounds take client= (a distributed.Client) instead of jobs=")
-    base = lp_bounds(network, lower, upper, time_budget=time_budget, stop=stop)
+    if start is None:
+        base = lp_bounds(network, lower, upper, time_budget=time_budget, stop=stop)
+    else:
+        base = _checked_start(network, lower, upper, start)
 
     def budget_left() -> float:
         if stop is not None and stop.is_set():

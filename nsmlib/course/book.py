@@ -200,7 +200,8 @@ def page(executed: dict) -> tuple[str, int]:
 
 def index(lessons: list[dict]) -> str:
     """The course map: per lesson its introduction (markdown), what it teaches and needs, its
-    app, and its run times (the course's measured quick / full, and this build's quick run)."""
+    app, its run times (the course's measured quick and full runs, and this build's quick run)
+    and the student time."""
     from nsmlib.course.syllabus import lesson as syllabus_row
 
     rows = []
@@ -208,8 +209,8 @@ def index(lessons: list[dict]) -> str:
         row = syllabus_row(x["number"])
         failed = x.get("failed")
         ran = "failed" if failed else x["seconds"]
-        learn, needs, app, times = (
-            (row.learn, row.needs, row.app, row.times) if row else ("", "", "", "")
+        learn, needs, app, quick, full, student = (
+            (row.learn, row.needs, row.app, row.quick, row.full, row.student) if row else ("",) * 6
         )
         status = (
             f"<p class='failed'>This lesson failed in this build: {html.escape(failed)}</p>"
@@ -220,9 +221,10 @@ def index(lessons: list[dict]) -> str:
             f"<tr><td>{html.escape(x['number'])}</td>"
             f"<td><a href='{html.escape(x['page'])}'>{html.escape(x['title'])}</a></td>"
             f"<td>{html.escape(learn)}</td><td>{html.escape(needs)}</td>"
-            f"<td>{html.escape(app)}</td><td>{html.escape(times)}</td>"
+            f"<td>{html.escape(app)}</td><td>{html.escape(quick)}</td>"
+            f"<td>{html.escape(full)}</td><td>{html.escape(student)}</td>"
             f"<td>{html.escape(str(ran))}</td></tr>"
-            f"<tr class='intro'><td></td><td colspan='6'>{status}"
+            f"<tr class='intro'><td></td><td colspan='8'>{status}"
             f"<details><summary>Introduction</summary>{markdown_html(x['intro'])}</details>"
             "</td></tr>"
         )
@@ -235,10 +237,13 @@ def index(lessons: list[dict]) -> str:
         f"{_mathjax_script(MATHJAX_URL)}</head><body><h1>MINID Workbench: the course</h1>"
         "<p>Mixed-integer neural inverse design (Ansari, Seidel, Babaei, ACM TOG 2022), one "
         "lesson per page, executed in quick mode. The exercises are left for you: open the "
-        "notebooks in Jupyter (<code>make lab</code>) to try them. Times: a 2-core machine, "
-        "one solver thread.</p>"
+        "notebooks in Jupyter (<code>make lab</code>) to try them. Run times: a 2-core "
+        "machine, one solver thread; the quick run beside two CPU-bound processes (a class "
+        "server in a lab), the full run on the quiet machine. Student time: an estimate of "
+        "reading, running and trying the exercises.</p>"
         "<table><thead><tr><th>#</th><th>lesson</th><th>you learn</th><th>needs</th>"
-        "<th>app</th><th>quick / full</th><th>this build, quick (s)</th></tr></thead>"
+        "<th>app</th><th>quick run, busy</th><th>full run</th><th>student</th>"
+        "<th>this build, quick (s)</th></tr></thead>"
         f"<tbody>{''.join(rows)}</tbody></table></body></html>"
     )
 

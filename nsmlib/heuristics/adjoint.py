@@ -37,6 +37,7 @@ import numpy as np
 
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.heuristics.adam import Adam
+from nsmlib.torch_threads import uses_torch_threads
 
 INITS = ("random", "informed")
 BOUNDARIES = ("projection", "loss")
@@ -86,6 +87,7 @@ def _initial_u(network, targets, lo, up, starts, init, rng) -> np.ndarray:
     return np.clip((x0 - lo) / span, 0.0, 1.0)
 
 
+@uses_torch_threads
 def adjoint_search(
     network,
     targets: np.ndarray,
@@ -102,6 +104,7 @@ def adjoint_search(
     time_budget: float | None = None,
     seed: int = 0,
     device: str = "cpu",
+    threads: int | None = 1,
     check_every: int = 10,
     on_improve: Callable[[int, np.ndarray, float], None] | None = None,
     stop=None,
@@ -114,6 +117,7 @@ def adjoint_search(
     best design of target ``j`` improved; ``stop`` (an Event) ends the run early.  With
     ``rows`` (a :class:`~nsmlib.design.rows.LinearRows`) the projection also puts every
     iterate back onto the design's linear rows (a fixed total: the capped simplex).
+    ``threads`` are torch's (:mod:`nsmlib.torch_threads`; ``None``: torch's own setting).
     """
     import torch
 

@@ -102,10 +102,12 @@ def train_decoder(
     seed: int = 0,
     name: str = "decoder",
     progress: bool = True,
+    threads: int | None = 1,
 ):
     """Train ``arch`` on designs ``X`` (in the simulator's units) and spectra ``Y``; returns the
     trained module in original units (normalisation folded, eval mode) and the training history
-    on the normalised scale."""
+    on the normalised scale; torch runs on ``threads`` threads (as
+    :func:`~nsmlib.surrogates.training.fit`)."""
     from nsmlib.surrogates.training import fit
 
     lo, span = np.asarray(lower, float), np.asarray(upper, float) - np.asarray(lower, float)
@@ -115,7 +117,7 @@ def train_decoder(
     model = decoder_module(X.shape[1], arch, seed)
     history, _ = fit(
         model, (X - lo) / span, (Y - mean) / std, epochs, lr, batch_size=batch_size, seed=seed,
-        name=name, progress=progress, min_batch=2,
+        name=name, progress=progress, min_batch=2, threads=threads,
     )  # fmt: skip
     model.eval()
     fold_scaling(model, lo, span, mean, std)

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nsmlib.network import NetworkDefinition
+from nsmlib.torch_threads import uses_torch_threads
 
 
 @dataclass
@@ -62,6 +63,7 @@ def stability_loss(linears, lo, up):
     return torch.cat([t.reshape(-1) for t in terms]).mean()
 
 
+@uses_torch_threads
 def fit(
     model,
     X: np.ndarray,
@@ -80,6 +82,7 @@ def fit(
     label: str = "training",
     generator=None,
     min_batch: int = 1,
+    threads: int | None = 1,
 ) -> tuple[list[tuple[int, float, float]], np.ndarray]:
     """Adam on the mean squared error of ``model(X) - Y`` plus ``penalty(batch)`` with a cosine
     learning rate, deterministic given ``seed`` (the same split and batch order on every call).
@@ -87,7 +90,8 @@ def fit(
     Returns the history ``(epoch, train RMSE, validation RMSE)`` every 25 epochs and the
     validation indices.  ``after_step()`` runs after every optimiser step (pruning masks);
     ``generator`` (a ``torch.Generator``) carries the batch order on across calls; batches
-    smaller than ``min_batch`` are skipped (batch normalisation needs two samples).
+    smaller than ``min_batch`` are skipped (batch normalisation needs two samples); torch runs
+    on ``threads`` threads (:mod:`nsmlib.torch_threads`; ``None``: torch's own setting).
     """
     import torch
 
@@ -155,6 +159,7 @@ def train_mlp(
     box: tuple[np.ndarray, np.ndarray] | None = None,
     prune: float = 0.0,
     prune_epochs: int = 50,
+    threads: int | None = 1,
 ) -> TrainingReport:
     """Fit ``X -> Y`` with Adam on the MSE (plus the chosen regularisers); deterministic given
     ``seed``.
@@ -164,6 +169,8 @@ def train_mlp(
     box
         The design box ``(lower, upper)`` for the stability regulariser (default: the data's
         range).
+    threads
+        torch's threads while training (default 1, as :func:`fit`).
     """
     import torch
     from torch import nn
@@ -203,8 +210,9 @@ def train_mlp(
 
     gen = torch.Generator().manual_seed(seed)
     common = dict(
-        batch_size=batch_size, val_fraction=val_fraction, seed=seed, name=name, generator=gen
-    )
+        batch_size=batch_size, val_fraction=val_fraction, seed=seed, name=name, generator=gen,
+        threads=threads,
+    )  # fmt: skip
     history, val = fit(model, X, Y, epochs, lr, progress=progress, penalty=penalty, **common)
     if prune > 0:
         with torch.no_grad():

@@ -67,7 +67,7 @@ def test_every_lesson_is_on_the_course_map(tmp_path) -> None:
         assert (tmp_path / x["page"]).is_file()
         assert f"href='{x['page']}'" in index and x["title"] in index
         row = lesson(x["number"])
-        for column in (row.learn, row.needs, row.app, row.times):
+        for column in (row.learn, row.needs, row.app, row.quick, row.full, row.student):
             assert html.escape(column) in index, column
     # the introductions are whole and rendered: notebook 04's list after "two jobs" is there
     words = html.unescape(re.sub(r"<[^>]+>", "", index))

@@ -82,6 +82,12 @@ def test_stepping_changes_what_is_shown(solved):
     assert app.step == 1 and len(fig["nodes"].x) == 3
     app.set_step(10**6)
     assert app.step == app.n_steps - 1
+    # a step typed out of range is said, and the box shows the step reached
+    last = app.n_steps - 1
+    assert app.step_entry.type("1e9") == f"1e9 is above the upper limit {last}; set to {last}"
+    assert app.step == last and app.step_entry.text.value == str(last)
+    assert "step: 1e9 is above" in app.step_entry.message.value
+    assert app.step_entry.type("1") == "" and app.step == 1 and app.step_entry.text.value == "1"
 
 
 def test_select_node_fills_the_panel(solved):

@@ -19,6 +19,22 @@ SOLVE_TIMEOUT_MS = 120_000
 def test_random_targets_solve_swatches(open_app, page, page_errors, app_page):
     open_app(NOTEBOOK, ready=".nsm-solve")
     page.wait_for_selector(".nsm-status .nsm-state[data-state='idle']", state="attached")
+    # D typed out of range is said (the slider's own readout would clamp it in silence)
+    box = page.locator(".nsm-d-typed input").first
+    box.fill("9")
+    box.press("Enter")
+    page.wait_for_function(
+        "() => /D: 9 is above the upper limit 4; set to 4/.test("
+        "document.querySelector('.nsm-typed-message')?.innerText || '')",
+        timeout=30_000,
+    )
+    assert box.input_value() == "4"
+    box.fill("2")  # back to the default D = 2 for the solve below
+    box.press("Enter")
+    page.wait_for_function(
+        "() => (document.querySelector('.nsm-typed-message')?.innerText || '') === ''",
+        timeout=30_000,
+    )
     page.locator(".nsm-random button, button.nsm-random").first.click()
     page.wait_for_function(
         "() => document.querySelectorAll('.nsm-targets .nsm-target').length === 3",

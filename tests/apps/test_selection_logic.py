@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import io
 from types import SimpleNamespace
 
@@ -146,3 +147,24 @@ def test_default_pixels_give_a_verdict_worth_reading():
     assert "data-match='false'" in app.swatches.value
     assert "in place of" in app.explanation and "of the true pair" in app.explanation
     assert f"the MILP chose {' + '.join(chosen)}" in app.explanation
+
+
+@pytest.mark.parametrize(
+    ("typed", "said", "d"),
+    [
+        ("9", "D: 9 is above the upper limit 4; set to 4", 4),
+        ("0", "D: 0 is below the lower limit 1; set to 1", 1),
+        ("2.6", "D: 2.6 is not a whole number; set to 3", 3),
+        ("two", "D: 'two' is not a number; value kept", 2),
+        ("3", "", 3),
+    ],
+)
+def test_a_typed_d_out_of_range_is_said(typed, said, d):
+    app = SelectionApp(library="spectral-4ink", D=2)
+    assert app.d_slider.readout is False  # the browser's readout would clamp in silence
+    app.d_entry.type(typed)
+    assert app.d_slider.value == d and app.d_entry.text.value == str(d)
+    shown = html.unescape(app.d_entry.message.value)
+    assert (said in shown) if said else shown == ""
+    row = next(c for c in app.widget.children if app.d_slider in getattr(c, "children", ()))
+    assert app.d_entry.text in row.children and app.d_entry.message in row.children

@@ -97,3 +97,43 @@ def test_inverse_problem_gives_milp_bounds_a_share_of_the_time_limit():
     )
     assert r.timings["bounds"] <= 0.25 * 4.0 + 2.5
     assert r.seconds <= 4.0 + 2.5
+
+
+def test_a_start_from_lp_bounds_gives_the_same_bounds_without_the_lp_stage():
+    net = random_mlp([3, 16, 16, 16, 2], seed=5)
+    lp = compute_bounds(net, 0, 1, "lp", cache=False)
+    full = compute_bounds(net, 0, 1, "milp", t_max=2.0, cache=False)
+    started = compute_bounds(net, 0, 1, "milp", t_max=2.0, cache=False, start=lp)
+    for a, b in zip(full.lower + full.upper, started.lower + started.upper, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
+    assert started.info["milp_neurons"] == full.info["milp_neurons"] > 0
+    # from interval bounds instead: still sound (sampled), and no wider than the start
+    ibp = compute_bounds(net, 0, 1, "ibp")
+    loose = compute_bounds(net, 0, 1, "milp", t_max=2.0, cache=False, start=ibp)
+    assert loose.contains(net.pre_activations(_samples(3)), tol=1e-9)
+    assert all(np.all(lo >= l0 - 1e-12) for lo, l0 in zip(loose.lower, ibp.lower, strict=True))
+
+
+@pytest.mark.parametrize(
+    ("start", "says"),
+    [
+        (lambda net: compute_bounds(net, 0, 0.5, "lp", cache=False), "another box"),
+        (lambda net: compute_bounds(random_mlp([3, 8, 2], seed=1), 0, 1, "ibp"), "layer sizes"),
+        (lambda net: compute_bounds(net, 0, 1, "milp", t_max=0.01, cache=False), "'milp'"),
+        (lambda net: "lp", "NetworkBounds"),
+    ],
+)
+def test_a_start_that_may_not_hold_is_refused(start, says):
+    net = random_mlp([3, 16, 16, 16, 2], seed=5)
+    with pytest.raises(InputError, match=says):
+        compute_bounds(net, 0, 1, "milp", t_max=0.01, cache=False, start=start(net))
+
+
+def test_a_start_skips_the_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("NSMLIB_CACHE", str(tmp_path))
+    net = random_mlp([3, 8, 8, 2], seed=3)
+    ibp = compute_bounds(net, 0, 1, "ibp")
+    compute_bounds(net, 0, 1, "milp", t_max=0.5, start=ibp)
+    assert not list(tmp_path.glob("milp-*.npz"))
+    compute_bounds(net, 0, 1, "milp", t_max=0.5)  # without a start: stored as before
+    assert list(tmp_path.glob("milp-*.npz"))
