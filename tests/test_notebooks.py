@@ -48,7 +48,10 @@ def _params(notebooks: list[Path]) -> list:
         pytest.param(
             nb,
             id=nb.name,
-            marks=pytest.mark.timeout(TIMEOUT_S.get(nb.name, DEFAULT_TIMEOUT_S) + 60.0),
+            marks=[
+                pytest.mark.timeout(TIMEOUT_S.get(nb.name, DEFAULT_TIMEOUT_S) + 60.0),
+                pytest.mark.slow,  # make test-fast leaves the notebooks out
+            ],
         )
         for nb in notebooks
     ]

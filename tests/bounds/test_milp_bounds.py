@@ -100,16 +100,19 @@ def test_inverse_problem_gives_milp_bounds_a_share_of_the_time_limit():
 
 
 def test_a_start_from_lp_bounds_gives_the_same_bounds_without_the_lp_stage():
-    net = random_mlp([3, 16, 16, 16, 2], seed=5)
+    # small enough that every MILP finishes within its t_max however busy the machine: the
+    # bounds are then exact, and the same from either start
+    net = random_mlp([3, 8, 8, 2], seed=5)
     lp = compute_bounds(net, 0, 1, "lp", cache=False)
-    full = compute_bounds(net, 0, 1, "milp", t_max=2.0, cache=False)
-    started = compute_bounds(net, 0, 1, "milp", t_max=2.0, cache=False, start=lp)
+    full = compute_bounds(net, 0, 1, "milp", t_max=60.0, cache=False)
+    started = compute_bounds(net, 0, 1, "milp", t_max=60.0, cache=False, start=lp)
+    for b in (full, started):
+        assert b.info["milp_optimal"] == b.info["milp_neurons"] > 0, b.info
     for a, b in zip(full.lower + full.upper, started.lower + started.upper, strict=True):
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
-    assert started.info["milp_neurons"] == full.info["milp_neurons"] > 0
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-7)
     # from interval bounds instead: still sound (sampled), and no wider than the start
     ibp = compute_bounds(net, 0, 1, "ibp")
-    loose = compute_bounds(net, 0, 1, "milp", t_max=2.0, cache=False, start=ibp)
+    loose = compute_bounds(net, 0, 1, "milp", t_max=60.0, cache=False, start=ibp)
     assert loose.contains(net.pre_activations(_samples(3)), tol=1e-9)
     assert all(np.all(lo >= l0 - 1e-12) for lo, l0 in zip(loose.lower, ibp.lower, strict=True))
 

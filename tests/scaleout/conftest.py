@@ -63,14 +63,19 @@ class DaskCluster:
         proc.wait(timeout=30)
 
     def close(self) -> None:
-        for p in [*self.workers, self.scheduler]:
+        """Stop the workers at once (SIGKILL: a test's worker keeps nothing worth a graceful
+        close, which waits seconds per worker), then the scheduler (SIGTERM)."""
+        for p in self.workers:
             if p.poll() is None:
-                os.killpg(p.pid, signal.SIGTERM)
+                os.killpg(p.pid, signal.SIGKILL)
+        if self.scheduler.poll() is None:
+            os.killpg(self.scheduler.pid, signal.SIGTERM)
         for p in [*self.workers, self.scheduler]:
             try:
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
+                p.wait(timeout=20)
 
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
