@@ -18,13 +18,12 @@ import json
 import os
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from nsmlib.course.book import numbered  # noqa: E402
+from nsmlib.course.book import execute, numbered  # noqa: E402
 from nsmlib.course.load import busy  # noqa: E402
 from nsmlib.course.syllabus import lesson  # noqa: E402
 
@@ -34,32 +33,7 @@ LIMIT_S = 60.0
 
 def run_one(path: Path, out: Path, *, quick: bool) -> tuple[float, list[tuple[float, str]]]:
     """Run one lesson; its wall seconds and its cells' (seconds, first line), slowest first."""
-    import papermill as pm
-
-    env = {
-        "PYTHONPATH": os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]),
-        "MPLBACKEND": "Agg",
-        "NSM_REQUIRE_ANSWERS": "1",
-        "JUPYTER_PLATFORM_DIRS": "1",
-        "PYDEVD_DISABLE_FILE_VALIDATION": "1",
-    }
-    saved = dict(os.environ)
-    os.environ.update(env)
-    t0 = time.perf_counter()
-    try:
-        pm.execute_notebook(
-            str(path),
-            str(out),
-            parameters={"QUICK": quick, "SOLUTIONS": True},
-            kernel_name="python3",
-            cwd=str(path.parent),
-            progress_bar=False,
-            log_output=False,
-        )
-    finally:
-        os.environ.clear()
-        os.environ.update(saved)
-    wall = time.perf_counter() - t0
+    wall = execute(path, out, timeout=3600.0, quick=quick, solutions=True)
     cells = []
     for cell in json.loads(out.read_text(encoding="utf-8"))["cells"]:
         d = cell.get("metadata", {}).get("papermill", {}).get("duration")

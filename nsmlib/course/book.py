@@ -49,14 +49,19 @@ def numbered(folder: Path = NOTEBOOKS) -> list[Path]:
 
 
 @contextlib.contextmanager
-def _kernel_env():
-    """The environment the kernel inherits: this checkout's nsmlib first, no answers required;
-    the caller's environment is restored afterwards."""
+def _kernel_env(require_answers: bool = False):
+    """The environment the kernel inherits: this checkout's nsmlib first, answers required or
+    not; the caller's environment is restored afterwards."""
     saved = dict(os.environ)
     paths = [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]
     os.environ["PYTHONPATH"] = os.pathsep.join(paths)
     os.environ.setdefault("MPLBACKEND", "Agg")
-    os.environ.pop("NSM_REQUIRE_ANSWERS", None)
+    os.environ.setdefault("JUPYTER_PLATFORM_DIRS", "1")
+    os.environ.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")
+    if require_answers:
+        os.environ["NSM_REQUIRE_ANSWERS"] = "1"
+    else:
+        os.environ.pop("NSM_REQUIRE_ANSWERS", None)
     try:
         yield
     finally:
@@ -64,19 +69,28 @@ def _kernel_env():
         os.environ.update(saved)
 
 
-def execute(notebook: Path, out: Path, *, timeout: float = 600.0) -> float:
-    """Run ``notebook`` in quick mode with the exercises untried; return the seconds it took.
+def execute(
+    notebook: Path,
+    out: Path,
+    *,
+    timeout: float = 600.0,
+    quick: bool = True,
+    solutions: bool = False,
+) -> float:
+    """Run ``notebook`` (in quick mode, with the exercises untried, by default); return the
+    seconds it took.  With ``solutions`` the hidden solutions answer the exercises and every
+    exercise must be answered, as ``make test`` runs it.
 
     A failing cell raises papermill's error after the executed notebook, with the error in
     the cell's output, is written to ``out``."""
     import papermill as pm
 
     t0 = time.perf_counter()
-    with _kernel_env():
+    with _kernel_env(require_answers=solutions):
         pm.execute_notebook(
             str(notebook),
             str(out),
-            parameters={"QUICK": True, "SOLUTIONS": False},
+            parameters={"QUICK": quick, "SOLUTIONS": solutions},
             kernel_name="python3",
             cwd=str(notebook.parent),
             execution_timeout=int(timeout),
