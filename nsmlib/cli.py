@@ -419,12 +419,27 @@ def _cmd_surrogates(args) -> int:
     return 0
 
 
+def _bound_methods() -> list[str]:
+    """The bound methods of the registry (:data:`nsmlib.bounds.BOUND_METHODS`), as it is now:
+    an entry added in Python is a choice of ``--bounds`` and ``bounds --method``."""
+    from nsmlib.bounds import BOUND_METHODS
+
+    return list(BOUND_METHODS)
+
+
+def _solve_methods() -> list[str]:
+    """The solve methods of the registry (:data:`nsmlib.methods.METHODS`), as it is now."""
+    from nsmlib.methods import METHODS
+
+    return list(METHODS)
+
+
 def _add_invert_options(p: argparse.ArgumentParser) -> None:
     """The options that ``invert`` and ``batch`` share (box, bounds, solver, constraints)."""
     p.add_argument("model", help=".onnx or .pt file, or a shipped surrogate's name")
     p.add_argument("--lower", default="0", help="number or comma list per input (default 0)")
     p.add_argument("--upper", default="1", help="number or comma list per input (default 1)")
-    p.add_argument("--bounds", default="auto", choices=["auto", "ibp", "lp", "milp"])
+    p.add_argument("--bounds", default="auto", choices=_bound_methods())
     p.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--mip-gap", type=float, default=1e-4)
@@ -443,9 +458,10 @@ def _add_invert_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--method",
         default=None,
-        choices=["auto", "milp", "bab", "enumeration", "decomposition"],
-        help="as --solver, plus enumeration of every grid point and the decomposition of a "
-        "selection (--select D) subset by subset (overrides --solver)",
+        choices=_solve_methods(),
+        help="as --solver, plus enumeration of every grid point, the decomposition of a "
+        "selection (--select D) subset by subset, and any method registered in "
+        "nsmlib.methods.METHODS (overrides --solver)",
     )
     p.add_argument(
         "--start",
@@ -490,7 +506,7 @@ def build_parser() -> argparse.ArgumentParser:
     inv.set_defaults(func=_cmd_invert)
     bnd = sub.add_parser("bounds", help="pre-activation bounds and stable/unstable ReLUs")
     bnd.add_argument("model", help=".onnx or .pt file, or a shipped surrogate's name")
-    bnd.add_argument("--method", default="lp", choices=["ibp", "lp", "milp"])
+    bnd.add_argument("--method", default="lp", choices=_bound_methods())
     bnd.add_argument("--lower", default="0")
     bnd.add_argument("--upper", default="1")
     bnd.add_argument("--select", type=int, default=None)
@@ -514,7 +530,7 @@ def build_parser() -> argparse.ArgumentParser:
     rob.add_argument("--threads", type=int, default=None)
     rob.add_argument(
         "--method",
-        choices=("auto", "bab", "milp"),
+        choices=("auto", "bab", "milp"),  # nsmlib.robustness.METHODS (not imported to parse)
         default="auto",
         help="bab: input-splitting branch-and-bound; milp: HiGHS; auto: the rule of "
         "nsmlib.robustness (bab first for at most 8 free inputs, then the MILP)",

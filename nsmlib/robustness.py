@@ -61,16 +61,15 @@ from nsmlib.design import DesignSpace, check_targets
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.formulation.matrix import build_milp
 from nsmlib.io import read_network
+from nsmlib.methods.auto import BAB_MAX_INPUTS, BAB_SHARE
 from nsmlib.methods.interrupt import sigint_stops
 from nsmlib.result import TracePoint, relative_gap
 from nsmlib.solvers.highs import solve_highs
 
 METHODS = ("auto", "bab", "milp")
-"""The values of ``worst_case(method=...)``."""
-BAB_MAX_INPUTS = 8
-"""``auto`` starts with the branch-and-bound when at most this many inputs are free in B."""
-BAB_SHARE = 0.5
-"""Under ``auto``, the branch-and-bound's share of the time left; the MILP gets the rest."""
+"""The values of ``worst_case(method=...)``.  ``auto`` follows the inversion's rule
+(:data:`nsmlib.methods.auto.BAB_MAX_INPUTS` free inputs at most: the branch-and-bound for
+:data:`nsmlib.methods.auto.BAB_SHARE` of the time left, then the MILP)."""
 
 
 @dataclass
