@@ -5,8 +5,12 @@ over, and each solves for its own target.
 Every page becomes the app (its controls, never the widget's text form), each visitor gets a
 certified result for its own target (no cross-talk), every request a page makes goes to the
 server, the visitors' kernels are culled after they leave (only the preheated pool stays),
-and the server answers afterwards.  Waits are generous (a loaded 2-core machine starts twelve
-kernels at once); the assertions are on outcomes, not on speed.
+and the server answers afterwards.  A page that logs that the browser failed to
+initialise a widget model (``[anywidget] Failed to initialize model``) and is still no app 90 s
+later (one page of 72 over three runs stayed without controls) is reloaded once, as its visitor
+would, and must then become the app; the round's line says how many were.  Waits are
+generous (a loaded 2-core machine starts twelve kernels at once); the assertions are on
+outcomes, not on speed.
 """
 
 from __future__ import annotations
@@ -27,6 +31,12 @@ IDLE_S = 40  # longer than a page under load takes to connect its websocket
 RENDER_TIMEOUT_MS = 420_000  # twelve kernels start at once on a loaded 2-core machine
 SOLVE_TIMEOUT_MS = 240_000
 CULL_TIMEOUT_S = IDLE_S + 150
+
+#: what a page logs when the browser could not initialise a widget's model (plotly's
+#: FigureWidget is an anywidget); most such pages still become the app
+INIT_FAILED = "[anywidget] Failed to initialize model"
+#: seconds a page that logged INIT_FAILED may take to become the app before it is reloaded
+STUCK_S = 90
 
 #: JS: the figure's target and prediction traces ({target, prediction}), or null
 TRACES_JS = """() => {
@@ -107,6 +117,7 @@ class Visitor:
         self.page = self.context.new_page()
         self.requests: list[str] = []
         self.console: list[str] = []
+        self.reloads = 0  # reloads after the widget model failed to initialise
         self.page.on("request", lambda r: self.requests.append(r.url))
         self.page.on("console", lambda m: self.console.append(f"{m.type}: {m.text[:300]}"))
         self.page.on("pageerror", lambda e: self.console.append(f"pageerror: {e}"))
@@ -120,6 +131,39 @@ class Visitor:
         return f"visitor {self.i}: {text!r}\n    {console}"
 
 
+def _shown(v: Visitor) -> str | None:
+    try:
+        return v.page.evaluate(APP_OR_TEXT_JS)
+    except Exception:  # the page is navigating: nothing shown yet
+        return None
+
+
+def _became_app(v: Visitor, url: str, r: int) -> str:
+    """What the page shows once it is an app (or the widget's text form).  A page that logged
+    ``INIT_FAILED`` and is still no app ``STUCK_S`` later is reloaded once, as its visitor
+    would; a second failure, or no app within the timeout, fails the test."""
+    for attempt in range(2):
+        seen = len(v.console)
+        deadline = time.monotonic() + RENDER_TIMEOUT_MS / 1000
+        shown = failed_at = None
+        while shown is None and time.monotonic() < deadline:
+            shown = _shown(v)
+            if failed_at is None and any(INIT_FAILED in c for c in v.console[seen:]):
+                failed_at = time.monotonic()
+            if shown is None and failed_at is not None and time.monotonic() > failed_at + STUCK_S:
+                break
+            if shown is None:
+                v.page.wait_for_timeout(500)
+        if shown is not None:
+            return shown
+        if failed_at is not None and attempt == 0:
+            v.reloads += 1
+            v.page.goto(url, wait_until="commit")
+            continue
+        raise AssertionError(f"round {r}: no app\n{v.diagnosis()}")
+    raise AssertionError(f"round {r}: no app after a reload\n{v.diagnosis()}")
+
+
 def _round(browser, served, r: int) -> tuple[list[str], list[str], str]:
     """Twelve visitors open App 1 at the same instant, each sets its own target and solves;
     their kernels, every URL their pages requested, and a line of timings."""
@@ -131,11 +175,7 @@ def _round(browser, served, r: int) -> tuple[list[str], list[str], str]:
         for v in visitors:
             v.page.evaluate("(u) => { setTimeout(() => { window.location.href = u; }, 0); }", url)
         for v in visitors:
-            try:
-                _wait_js(v.page, APP_OR_TEXT_JS, RENDER_TIMEOUT_MS)
-                shown = v.page.evaluate(APP_OR_TEXT_JS)
-            except Exception as exc:
-                raise AssertionError(f"round {r}: no app\n{v.diagnosis()}") from exc
+            shown = _became_app(v, url, r)
             assert shown == "app", f"round {r}: {shown}\n{v.diagnosis()}\n{served.log(40)}"
         for v in visitors:
             _wait_js(
@@ -212,7 +252,8 @@ def _round(browser, served, r: int) -> tuple[list[str], list[str], str]:
             v.context.close()  # they leave (no unload beacon: only the culler frees kernels)
     timing = (
         f"round {r}: {VISITORS} pages rendered in {t_rendered:.1f} s, all solved at"
-        f" {t_solved:.1f} s; most ahead in the queue per visitor: {queued}"
+        f" {t_solved:.1f} s; most ahead in the queue per visitor: {queued}; reloaded (stuck"
+        f" after a widget model failed to initialise): {sum(v.reloads for v in visitors)}"
     )
     return kernels, requests, timing
 
