@@ -131,6 +131,209 @@ _STATUS = {
 }
 
 
+def _configured_highs(
+    time_limit: float,
+    threads: int | None,
+    mip_gap: float,
+    abs_gap: float,
+    log: bool,
+    chosen: dict,
+    options: dict | None,
+):
+    """A fresh ``highspy.Highs`` with the solve's limits, gaps and options set (``options``
+    override ``chosen``, the options nsmlib picks itself)."""
+    h = new_highs()
+    h.setOptionValue("output_flag", bool(log))
+    h.setOptionValue("time_limit", float(max(time_limit, 0.01)))
+    h.setOptionValue("mip_rel_gap", float(mip_gap))
+    h.setOptionValue("mip_abs_gap", float(abs_gap))
+    h.setOptionValue("mip_feasibility_tolerance", 1e-7)
+    _set_threads(h, threads)
+    for key, value in {**chosen, **(options or {})}.items():
+        h.setOptionValue(key, value)
+    return h
+
+
+def _pass_model(
+    h,
+    c,
+    csr: tuple,
+    row_lower,
+    row_upper,
+    col_lower,
+    col_upper,
+    integrality: np.ndarray,
+    offset: float,
+) -> None:
+    """Hand the model to HiGHS row-wise, as a minimisation; :class:`SolverError` when HiGHS
+    rejects it."""
+    import highspy
+
+    shape, indptr, indices, data = csr
+    status = h.passModel(
+        int(len(c)),
+        int(shape[0]),
+        int(len(data)),
+        2,  # rowwise
+        1,  # minimise
+        float(offset),
+        np.asarray(c, dtype=np.float64),
+        np.asarray(col_lower, dtype=np.float64),
+        np.asarray(col_upper, dtype=np.float64),
+        np.asarray(row_lower, dtype=np.float64),
+        np.asarray(row_upper, dtype=np.float64),
+        indptr.astype(np.int32),
+        indices.astype(np.int32),
+        data.astype(np.float64),
+        integrality,
+    )
+    if status == highspy.HighsStatus.kError:
+        raise SolverError("HiGHS rejected the model")
+
+
+class _Tracker:
+    """The incumbent and the dual bound as a solve sees them, the trace of their changes, and
+    the HiGHS callbacks that update them.
+
+    Every callback is wrapped by :meth:`guarded`, so no exception reaches HiGHS; a
+    ``KeyboardInterrupt`` is kept in :attr:`raised` and raised again after ``run()``.
+    """
+
+    def __init__(
+        self,
+        on_progress: Callable[[TracePoint], None] | None,
+        stop: threading.Event | None,
+        inject: Callable[[], tuple[np.ndarray, float, str] | None] | None,
+    ) -> None:
+        import highspy
+
+        self._ok = highspy.HighsStatus.kOk
+        self.trace: list[TracePoint] = []
+        self.t0 = time.perf_counter()
+        self.state = {"inc": float("inf"), "bound": -float("inf")}
+        self.raised: list[BaseException] = []
+        self.on_progress = on_progress
+        self.stop = stop
+        self.inject = inject
+
+    def record(self, inc: float, bound: float, source: str, nodes: int = 0) -> None:
+        pt = TracePoint(time.perf_counter() - self.t0, inc, bound, source, int(nodes))
+        self.trace.append(pt)
+        if self.on_progress is not None:
+            try:
+                self.on_progress(pt)
+            except Exception:  # a broken listener must not kill the solve
+                pass
+
+    def guarded(self, fn: Callable) -> Callable:
+        """A callback that never lets an exception into HiGHS (which would end the solve as
+        ``Solve error``): a ``KeyboardInterrupt`` (a second Ctrl-C) interrupts HiGHS and is
+        raised again once ``run()`` has returned."""
+        raised = self.raised
+
+        def call(e) -> None:
+            if raised:
+                e.interrupt()
+                return
+            try:
+                fn(e)
+            except KeyboardInterrupt as exc:
+                raised.append(exc)
+                e.interrupt()
+
+        return call
+
+    def on_improving(self, e) -> None:
+        state = self.state
+        inc = float(e.data_out.objective_function_value)
+        bnd = float(e.data_out.mip_dual_bound)
+        if inc < state["inc"] - 1e-12:
+            state["inc"] = inc
+            state["bound"] = max(state["bound"], bnd)
+            self.record(inc, state["bound"], "milp", e.data_out.mip_node_count)
+
+    def on_interrupt(self, e) -> None:
+        state = self.state
+        bnd = float(e.data_out.mip_dual_bound)
+        if np.isfinite(bnd) and bnd > state["bound"] + 1e-9 * max(1.0, abs(bnd)):
+            state["bound"] = bnd
+            self.record(state["inc"], bnd, "milp", e.data_out.mip_node_count)
+        if self.stop is not None and self.stop.is_set():
+            e.interrupt()
+
+    def on_simplex(self, e) -> None:
+        if self.stop.is_set():
+            e.interrupt()
+
+    def on_user_solution(self, e) -> None:
+        state = self.state
+        try:
+            cand = self.inject()
+        except Exception:  # a broken source must not kill the solve
+            return
+        if cand is None:
+            return
+        vec, obj, source = cand
+        if not obj < state["inc"] - 1e-12:
+            return
+        if e.data_in.setSolution(np.asarray(vec, dtype=np.float64)) == self._ok:
+            state["inc"] = float(obj)
+            bnd = float(e.data_out.mip_dual_bound)
+            if np.isfinite(bnd):
+                state["bound"] = max(state["bound"], bnd)
+            self.record(float(obj), state["bound"], source, e.data_out.mip_node_count)
+
+    def subscribe(self, h, is_mip: bool) -> None:
+        """Subscribe the callbacks this solve needs: the MIP ones for a MIP (the user-solution
+        one only with ``inject``), the simplex one only with ``stop``."""
+        if is_mip:
+            h.cbMipImprovingSolution.subscribe(self.guarded(self.on_improving))
+            h.cbMipInterrupt.subscribe(self.guarded(self.on_interrupt))
+            if self.inject is not None:
+                h.cbMipUserSolution.subscribe(self.guarded(self.on_user_solution))
+        if self.stop is not None:
+            h.cbSimplexInterrupt.subscribe(self.guarded(self.on_simplex))
+
+
+def _collect(h, is_mip: bool, tracker: _Tracker) -> SolveOutput:
+    """The :class:`SolveOutput` of a HiGHS run that has returned: status, best point, its
+    objective, the bound and the trace (closed by a last point when the end changed them)."""
+    seconds = time.perf_counter() - tracker.t0
+    state, trace = tracker.state, tracker.trace
+    model_status = h.modelStatusToString(h.getModelStatus())
+    key = str(h.getModelStatus()).split(".")[-1]
+    st = _STATUS.get(key, "error")
+    info = h.getInfo()
+    values = None
+    objective = float("inf")
+    if info.primal_solution_status == 2:  # kSolutionStatusFeasible
+        values = np.asarray(h.getSolution().col_value, dtype=np.float64)
+        objective = float(info.objective_function_value)
+    if is_mip:
+        bound = float(info.mip_dual_bound)
+        nodes = int(info.mip_node_count)
+    else:
+        bound = objective if st == "optimal" else -float("inf")
+        nodes = 0
+    if st == "optimal" and values is None:
+        st = "error"
+    if values is not None:
+        state["bound"] = max(state["bound"], bound) if np.isfinite(bound) else state["bound"]
+        if objective < state["inc"] - 1e-12 or not trace or trace[-1].bound != state["bound"]:
+            tracker.record(min(objective, state["inc"]), state["bound"], "milp")
+    h.clearCallbacks() if hasattr(h, "clearCallbacks") else None
+    return SolveOutput(
+        status=st,
+        values=values,
+        objective=objective,
+        bound=bound,
+        seconds=seconds,
+        nodes=nodes,
+        trace=trace,
+        message=model_status,
+    )
+
+
 def solve_highs(
     c: np.ndarray,
     A,
@@ -179,57 +382,17 @@ def solve_highs(
     options
         Further HiGHS options by name.
     """
-    import highspy
-
-    shape, indptr, indices, data = csr_arrays(A)
-    ncol, nrow = int(len(c)), int(shape[0])
-    h = new_highs()
-    h.setOptionValue("output_flag", bool(log))
-    h.setOptionValue("time_limit", float(max(time_limit, 0.01)))
-    h.setOptionValue("mip_rel_gap", float(mip_gap))
-    h.setOptionValue("mip_abs_gap", float(abs_gap))
-    h.setOptionValue("mip_feasibility_tolerance", 1e-7)
-    _set_threads(h, threads)
+    csr = csr_arrays(A)
+    ncol = int(len(c))
     integrality = np.asarray(integrality, dtype=np.int32)
-    chosen = dict(WITH_START if start is not None else {})
-    if integrality.any() and time_limit < SPARSIFY_SECONDS_PER_NONZERO * len(data):
-        chosen["presolve_rule_off"] = SPARSIFY_RULE  # a short solve: keep presolve in time
-    for key, value in {**chosen, **(options or {})}.items():
-        h.setOptionValue(key, value)
-    status = h.passModel(
-        ncol,
-        nrow,
-        int(len(data)),
-        2,  # rowwise
-        1,  # minimise
-        float(offset),
-        np.asarray(c, dtype=np.float64),
-        np.asarray(col_lower, dtype=np.float64),
-        np.asarray(col_upper, dtype=np.float64),
-        np.asarray(row_lower, dtype=np.float64),
-        np.asarray(row_upper, dtype=np.float64),
-        indptr.astype(np.int32),
-        indices.astype(np.int32),
-        data.astype(np.float64),
-        integrality,
-    )
-    if status == highspy.HighsStatus.kError:
-        raise SolverError("HiGHS rejected the model")
-
-    trace: list[TracePoint] = []
-    t0 = time.perf_counter()
-    state = {"inc": float("inf"), "bound": -float("inf")}
-
-    def record(inc: float, bound: float, source: str, nodes: int = 0) -> None:
-        pt = TracePoint(time.perf_counter() - t0, inc, bound, source, int(nodes))
-        trace.append(pt)
-        if on_progress is not None:
-            try:
-                on_progress(pt)
-            except Exception:  # a broken listener must not kill the solve
-                pass
-
     is_mip = bool(integrality.any())
+    chosen = dict(WITH_START if start is not None else {})
+    if is_mip and time_limit < SPARSIFY_SECONDS_PER_NONZERO * len(csr[3]):
+        chosen["presolve_rule_off"] = SPARSIFY_RULE  # a short solve: keep presolve in time
+    h = _configured_highs(time_limit, threads, mip_gap, abs_gap, log, chosen, options)
+    _pass_model(h, c, csr, row_lower, row_upper, col_lower, col_upper, integrality, offset)
+
+    tracker = _Tracker(on_progress, stop, inject)
     if start is not None:
         sv = np.asarray(start, dtype=np.float64)
         inc0 = float(c @ sv + offset)
@@ -237,117 +400,23 @@ def solve_highs(
             # (HiGHS 1.16 can declare a feasible LP infeasible after setSolution; an LP needs no
             # start anyway)
             h.setSolution(ncol, np.arange(ncol, dtype=np.int32), sv)
-            state["inc"] = inc0
-        record(inc0, state["bound"], start_source)
+            tracker.state["inc"] = inc0
+        tracker.record(inc0, tracker.state["bound"], start_source)
 
-    raised: list[BaseException] = []
-
-    def guarded(fn: Callable) -> Callable:
-        """A callback that never lets an exception into HiGHS (which would end the solve as
-        ``Solve error``): a ``KeyboardInterrupt`` (a second Ctrl-C) interrupts HiGHS and is
-        raised again once ``run()`` has returned."""
-
-        def call(e) -> None:
-            if raised:
-                e.interrupt()
-                return
-            try:
-                fn(e)
-            except KeyboardInterrupt as exc:
-                raised.append(exc)
-                e.interrupt()
-
-        return call
-
-    def on_improving(e) -> None:
-        inc = float(e.data_out.objective_function_value)
-        bnd = float(e.data_out.mip_dual_bound)
-        if inc < state["inc"] - 1e-12:
-            state["inc"] = inc
-            state["bound"] = max(state["bound"], bnd)
-            record(inc, state["bound"], "milp", e.data_out.mip_node_count)
-
-    def on_interrupt(e) -> None:
-        bnd = float(e.data_out.mip_dual_bound)
-        if np.isfinite(bnd) and bnd > state["bound"] + 1e-9 * max(1.0, abs(bnd)):
-            state["bound"] = bnd
-            record(state["inc"], bnd, "milp", e.data_out.mip_node_count)
-        if stop is not None and stop.is_set():
-            e.interrupt()
-
-    def on_simplex(e) -> None:
-        if stop.is_set():
-            e.interrupt()
-
-    def on_user_solution(e) -> None:
-        try:
-            cand = inject()
-        except Exception:  # a broken source must not kill the solve
-            return
-        if cand is None:
-            return
-        vec, obj, source = cand
-        if not obj < state["inc"] - 1e-12:
-            return
-        if e.data_in.setSolution(np.asarray(vec, dtype=np.float64)) == highspy.HighsStatus.kOk:
-            state["inc"] = float(obj)
-            bnd = float(e.data_out.mip_dual_bound)
-            if np.isfinite(bnd):
-                state["bound"] = max(state["bound"], bnd)
-            record(float(obj), state["bound"], source, e.data_out.mip_node_count)
-
-    if is_mip:
-        h.cbMipImprovingSolution.subscribe(guarded(on_improving))
-        h.cbMipInterrupt.subscribe(guarded(on_interrupt))
-        if inject is not None:
-            h.cbMipUserSolution.subscribe(guarded(on_user_solution))
-    if stop is not None:
-        if stop.is_set():
-            return SolveOutput(
-                "interrupted",
-                None,
-                float("inf"),
-                -float("inf"),
-                0.0,
-                0,
-                trace,
-                "stopped before the solve",
-            )
-        h.cbSimplexInterrupt.subscribe(guarded(on_simplex))
+    if stop is not None and stop.is_set():
+        return SolveOutput(
+            "interrupted",
+            None,
+            float("inf"),
+            -float("inf"),
+            0.0,
+            0,
+            tracker.trace,
+            "stopped before the solve",
+        )
+    tracker.subscribe(h, is_mip)
     h.run()
-    if raised:
+    if tracker.raised:
         h.clearCallbacks() if hasattr(h, "clearCallbacks") else None
-        raise raised[0]
-    seconds = time.perf_counter() - t0
-    model_status = h.modelStatusToString(h.getModelStatus())
-    key = str(h.getModelStatus()).split(".")[-1]
-    st = _STATUS.get(key, "error")
-    info = h.getInfo()
-    values = None
-    objective = float("inf")
-    if info.primal_solution_status == 2:  # kSolutionStatusFeasible
-        values = np.asarray(h.getSolution().col_value, dtype=np.float64)
-        objective = float(info.objective_function_value)
-    if is_mip:
-        bound = float(info.mip_dual_bound)
-        nodes = int(info.mip_node_count)
-    else:
-        bound = objective if st == "optimal" else -float("inf")
-        nodes = 0
-    if st == "optimal" and values is None:
-        st = "error"
-    if values is not None:
-        state["bound"] = max(state["bound"], bound) if np.isfinite(bound) else state["bound"]
-        if objective < state["inc"] - 1e-12 or not trace or trace[-1].bound != state["bound"]:
-            record(min(objective, state["inc"]), state["bound"], "milp")
-    h.clearCallbacks() if hasattr(h, "clearCallbacks") else None
-    return SolveOutput(
-        status=st,
-        values=values,
-        objective=objective,
-        bound=bound,
-        seconds=seconds,
-        nodes=nodes,
-        trace=trace,
-        message=model_status,
-    )
+        raise tracker.raised[0]
+    return _collect(h, is_mip, tracker)
