@@ -12,7 +12,7 @@ from typing import Any
 
 from nsmlib.bounds import BOUND_METHODS, NetworkBounds, compute_bounds
 from nsmlib.errors import DimensionError, InputError, NsmlibError, UnsupportedLayerError
-from nsmlib.io import read_network
+from nsmlib.shipped import read_network
 from nsmlib.network import AffineLayer, NetworkDefinition, mlp, random_mlp
 from nsmlib.problem import InverseProblem, invert
 from nsmlib.result import InversionResult, TracePoint

@@ -108,7 +108,7 @@ def _check_cluster_options(args) -> None:
 
 
 def _resolve_model(spec: str):
-    from nsmlib.io import read_network
+    from nsmlib.shipped import read_network
 
     return read_network(spec)  # a file, or a shipped surrogate's name
 

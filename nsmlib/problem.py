@@ -37,7 +37,7 @@ from nsmlib.errors import DimensionError, InputError
 from nsmlib.heuristics.gradient import gradient_search
 from nsmlib.heuristics.polish import polish
 from nsmlib.heuristics.start import design_rows, repair_designs, starting_designs
-from nsmlib.io import read_network
+from nsmlib.shipped import read_network
 from nsmlib.methods import BAB_MAX_INPUTS, BAB_SHARE, METHODS, SolveClock, SolveOptions
 from nsmlib.methods.answer import infeasible
 from nsmlib.methods.enumeration import grid_size
@@ -74,7 +74,7 @@ class InverseProblem:
     Parameters
     ----------
     network
-        Anything :func:`nsmlib.io.read_network` reads.
+        Anything :func:`nsmlib.read_network` reads (a shipped surrogate's name too).
     target
         One target (one entry per network output) or a matrix of targets, one per row; several
         targets are solved together (each its own design, one shared selection).

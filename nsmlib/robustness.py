@@ -60,7 +60,7 @@ from nsmlib.bounds.base import check_box
 from nsmlib.design import DesignSpace, check_targets
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.formulation.matrix import build_milp
-from nsmlib.io import read_network
+from nsmlib.shipped import read_network
 from nsmlib.methods.auto import BAB_MAX_INPUTS, BAB_SHARE
 from nsmlib.methods.interrupt import sigint_stops
 from nsmlib.result import TracePoint, relative_gap
@@ -522,7 +522,7 @@ def rank_designs(
     worst case), ``bound``, ``gap``, ``status``.  With a Dask ``client`` each design is one task
     on its workers (:func:`nsmlib.scaleout.run_tasks`).
     """
-    from nsmlib.scaleout.client import run_tasks
+    from nsmlib.tasks import run_tasks
 
     net = read_network(network)
     items = list(enumerate(np.atleast_2d(np.asarray(designs, dtype=np.float64))))

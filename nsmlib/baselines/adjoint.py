@@ -17,7 +17,7 @@ import numpy as np
 
 from nsmlib.design import DesignSpace, as_design_space
 from nsmlib.heuristics.adjoint import adjoint_search
-from nsmlib.io import read_network
+from nsmlib.shipped import read_network
 from nsmlib.methods.answer import forward_error
 from nsmlib.result import InversionResult, TracePoint
 
@@ -46,7 +46,7 @@ def neural_adjoint(
     Parameters
     ----------
     network
-        Anything :func:`nsmlib.io.read_network` reads.
+        Anything :func:`nsmlib.read_network` reads (a shipped surrogate's name too).
     target
         One target, or a ``(k, outputs)`` matrix of targets solved in one batch, each on its
         own (a list of results comes back).

@@ -26,7 +26,7 @@ from nsmlib.baselines.adjoint import baseline_result
 from nsmlib.design import as_design_space
 from nsmlib.heuristics.adam import Adam
 from nsmlib.heuristics.adjoint import torch_device
-from nsmlib.io import read_network
+from nsmlib.shipped import read_network
 from nsmlib.torch_threads import uses_torch_threads
 
 

@@ -29,7 +29,7 @@ from nsmlib.bounds.base import NetworkBounds
 from nsmlib.bounds.interval import intersect_layer
 from nsmlib.bounds.lp import SAFETY, lp_bounds
 from nsmlib.errors import InputError
-from nsmlib.scaleout.client import run_tasks
+from nsmlib.tasks import run_tasks
 
 MIN_SOLVE = 0.05
 """Seconds below which a neuron's MILP is not started (its bound stays the LP one)."""

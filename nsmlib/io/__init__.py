@@ -27,9 +27,11 @@ FILE_READERS = {
 def read_network(
     source, name: str | None = None, limits: ReadLimits | None = None
 ) -> NetworkDefinition:
-    """Read a network from a path (``.onnx``, ``.pt``, ``.pth``, ``.ckpt``), a shipped
-    surrogate's name (``"spectral-4ink"``, as ``nsmlib invert NAME`` takes it), a torch module,
-    a state dict, an ``onnx.ModelProto`` or a :class:`NetworkDefinition` (returned as is).
+    """Read a network from a path (``.onnx``, ``.pt``, ``.pth``, ``.ckpt``), a torch module, a
+    state dict, an ``onnx.ModelProto`` or a :class:`NetworkDefinition` (returned as is).
+
+    Shipped surrogates' names are resolved above the readers, at the entry points:
+    :func:`nsmlib.read_network` (:func:`nsmlib.shipped.read_network`) takes them too.
 
     ``limits`` replaces the caps on what reading may allocate (default:
     :func:`nsmlib.io.limits.default_limits`); a model over them raises
@@ -44,15 +46,6 @@ def _read(source, name: str | None) -> NetworkDefinition:
     if isinstance(source, (str, Path)):
         path = Path(source)
         reader = FILE_READERS.get(path.suffix.lower())
-        if reader is None and isinstance(source, str) and not path.suffix and not path.is_file():
-            from nsmlib import surrogates
-
-            if source in surrogates.names():
-                return surrogates.load(source).network
-            raise InputError(
-                f"{source!r} is neither a model file ({', '.join(sorted(FILE_READERS))}) nor a "
-                f"shipped surrogate ({', '.join(surrogates.names())})"
-            )
         if reader is None:
             raise InputError(
                 f"cannot read {path.name}: expected one of {', '.join(sorted(FILE_READERS))}"

@@ -31,7 +31,7 @@ inputs fixed non-zero are in every subset and count towards :math:`D`, inputs fi
 4. **Branch-and-bound waves**, best bound first: :func:`nsmlib.bab.branch_and_bound` on
    :math:`B_S` from the subset's best points, stopped once its bound reaches :math:`f^\star -
    \tau`; a wave is one subset here, two per worker on a Dask client
-   (:func:`nsmlib.scaleout.client.run_tasks`, tasks :func:`solve_subset`).  Subsets whose bound
+   (:func:`nsmlib.tasks.run_tasks`, tasks :func:`solve_subset`).  Subsets whose bound
    reached :math:`f^\star - \tau` meanwhile are pruned.
 
 **Certificate.** :math:`\beta = \min(f^\star, \min_S \underline f(S)) \le \min_S f(S)`, each
@@ -405,7 +405,7 @@ def solve_subset(item, network, targets, space, settings, stop=None) -> dict:
 
 def _waves(dec: _Decomposition, clock: SolveClock, client, report) -> str:
     """Process the open subsets best bound first; returns why it stopped (``""``: done)."""
-    from nsmlib.scaleout.client import run_tasks
+    from nsmlib.tasks import run_tasks
 
     problem, options = dec.problem, dec.options
     workers = 1 if client is None else max(1, len(client.scheduler_info().get("workers", {})))

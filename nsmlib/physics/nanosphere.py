@@ -247,7 +247,7 @@ def simulate(x: np.ndarray, client=None) -> np.ndarray:
     x = nonnegative_designs(x, N_LAYERS, "layer thicknesses")
     if client is None or len(x) < 2:
         return _simulate_serial(x)
-    from nsmlib.scaleout.client import run_tasks
+    from nsmlib.tasks import run_tasks
 
     workers = max(1, len(client.scheduler_info().get("workers", {})))
     chunks = np.array_split(x, min(len(x), 4 * workers))

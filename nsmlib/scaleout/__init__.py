@@ -1,4 +1,4 @@
-"""Scale-out on Dask: one client factory (:mod:`nsmlib.scaleout.client`), many independent
+"""Scale-out on Dask: one client factory and task map (:mod:`nsmlib.tasks`), many independent
 targets (:mod:`nsmlib.scaleout.batch`).
 
 The parallel parts of nsmlib take an optional ``client=`` (a :class:`distributed.Client`):
@@ -9,6 +9,6 @@ they run in this process.
 """
 
 from nsmlib.scaleout.batch import invert_many, run_batch
-from nsmlib.scaleout.client import client_for, dashboard_link, run_tasks
+from nsmlib.tasks import client_for, dashboard_link, run_tasks
 
 __all__ = ["client_for", "dashboard_link", "invert_many", "run_batch", "run_tasks"]

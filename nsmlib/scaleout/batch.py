@@ -26,7 +26,7 @@ import numpy as np
 
 from nsmlib.errors import DimensionError, InputError, NsmlibError
 from nsmlib.result import InversionResult
-from nsmlib.scaleout.client import run_tasks
+from nsmlib.tasks import run_tasks
 
 
 def _solve_target(item, network, lower, upper, problem_kwargs, solve_kwargs) -> InversionResult:
@@ -83,7 +83,7 @@ def invert_many(
         Design constraints and solve options, as :func:`nsmlib.invert` takes them; every target
         gets the same.
     """
-    from nsmlib.io import read_network
+    from nsmlib.shipped import read_network
 
     net = read_network(network)
     t = _targets(net, targets)
@@ -377,7 +377,7 @@ def run_batch(
         :func:`open_results`, which stays open.  A path is checked and locked here for the
         batch's whole run: a second batch on the same file raises :class:`BatchLockedError`.
     """
-    from nsmlib.io import read_network
+    from nsmlib.shipped import read_network
 
     net = read_network(network)
     t = _targets(net, targets)

@@ -29,7 +29,7 @@ from nsmlib.bounds.base import check_box
 from nsmlib.design import check_targets
 from nsmlib.errors import InputError
 from nsmlib.heuristics.polish import polish
-from nsmlib.io import read_network
+from nsmlib.shipped import read_network
 from nsmlib.problem import InverseProblem, invert
 from nsmlib.result import ABS_GAP
 
@@ -116,7 +116,7 @@ class SubsetEvaluator:
     Parameters
     ----------
     network
-        Anything :func:`nsmlib.io.read_network` reads.
+        Anything :func:`nsmlib.read_network` reads (a shipped surrogate's name too).
     targets
         One target or a ``(k, outputs)`` matrix of targets (one design each).
     lower, upper
@@ -352,7 +352,7 @@ def subset_objective(
     Parameters
     ----------
     network
-        Anything :func:`nsmlib.io.read_network` reads.
+        Anything :func:`nsmlib.read_network` reads (a shipped surrogate's name too).
     targets
         One target or a ``(k, outputs)`` matrix of targets.
     lower, upper

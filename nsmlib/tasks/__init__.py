@@ -1,5 +1,9 @@
 """The one place nsmlib gets a :class:`distributed.Client`, and the one way it maps tasks.
 
+This is a bottom-floor module: bounds, physics, methods, robustness and the batch runner all map
+their tasks through it, and it imports nothing of nsmlib but :mod:`nsmlib.validate` and
+:mod:`nsmlib.errors`.
+
 * :func:`client_for` hands out a client: the one given, else the scheduler named by ``scheduler``
   or the ``DASK_SCHEDULER_ADDRESS`` setting (any Dask deployment: SSH, Kubernetes, HPC job
   queues), else a :class:`distributed.LocalCluster` on 127.0.0.1 with ``workers`` single-threaded
@@ -76,7 +80,7 @@ def client_for(
         LocalCluster(
             n_workers=n,
             # Ctrl-C reaches the workers too: they ignore it, this process closes them
-            preload=[*preload, "nsmlib.scaleout._local_worker"],
+            preload=[*preload, "nsmlib.tasks.worker_preload"],
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
