@@ -22,6 +22,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -417,36 +418,8 @@ def robust_bubbles(
     InputError
         For a row without ``objective``, a non-positive ``eps`` or an unknown ``selected``.
     """
-    e = finite_or_none(eps)
-    if e is None or e <= 0:
-        raise InputError(f"eps must be a positive number, got {eps!r}")
-    if any("objective" not in r for r in rows):
-        raise InputError("every row needs its nominal 'objective'")
-    ids = [int(r.get("index", i)) for i, r in enumerate(rows)]
-    if selected is not None and int(selected) not in ids:
-        raise InputError(f"no row with index {selected!r}; the rows have {sorted(ids)}")
-    n = len(rows)
-    order = sorted(range(n), key=lambda i: (float(rows[i]["objective"]), ids[i]))
-    place = {i: p + 1 for p, i in enumerate(order)}
-    devs = {i: _deviation(rows[i]) for i in range(n)}
-    known = [d for d in devs.values() if d is not None]
-    dmax = max(known, default=0.0)
-    scale = dmax if dmax > 0 else 1.0
-    sizeref = 2.0 * scale / MAX_BUBBLE_PX**2
-    floor = 1e-9 * scale  # plotly hides a size of exactly 0; sizemin then shows it
-
-    def group(ids_in: list[int]) -> dict:
-        return {
-            "x": [place[i] for i in ids_in],
-            "y": [float(rows[i]["objective"]) for i in ids_in],
-            "customdata": [ids[i] for i in ids_in],
-            "text": [_bubble_text(rows[i], place[i], n) for i in ids_in],
-        }
-
-    drawn = [i for i in order if devs[i] is not None]
-    certified = [i for i in drawn if rows[i].get("status") == "optimal"]
-    uncertified = [i for i in drawn if rows[i].get("status") != "optimal"]
-    waiting = [i for i in order if devs[i] is None]
+    e = _checked_bubble_input(rows, eps, selected)
+    b = _Bubbles.of(rows)
     fig = new_figure(
         title=heading(
             title or f"robust designs (eps = {e:g}): bubble area = certified growth of the error"
@@ -465,30 +438,112 @@ def robust_bubbles(
         margin={"l": 60, "r": 15, "t": 50, "b": 100},
         hovermode="closest",
     )
-    bubble = {"sizemode": "area", "sizeref": sizeref, "sizemin": MIN_BUBBLE_PX}
-    hover = "%{text}<extra></extra>"
+    _add_design_bubbles(fig, b)
+    _add_selected_ring(fig, b, selected)
+    _add_size_key(fig, b)
+    _bubble_axes(fig, b)
+    return fig
+
+
+def _checked_bubble_input(
+    rows: Sequence[Mapping[str, Any]], eps: float, selected: int | None
+) -> float:
+    """``eps`` as a float, after :func:`robust_bubbles`'s checks of its input
+    (:class:`InputError` for a non-positive ``eps``, a row without ``objective`` or an unknown
+    ``selected``)."""
+    e = finite_or_none(eps)
+    if e is None or e <= 0:
+        raise InputError(f"eps must be a positive number, got {eps!r}")
+    if any("objective" not in r for r in rows):
+        raise InputError("every row needs its nominal 'objective'")
+    ids = [int(r.get("index", i)) for i, r in enumerate(rows)]
+    if selected is not None and int(selected) not in ids:
+        raise InputError(f"no row with index {selected!r}; the rows have {sorted(ids)}")
+    return e
+
+
+@dataclass
+class _Bubbles:
+    """The rows of :func:`robust_bubbles` placed and sized: ``ids`` names each row, ``order``
+    sorts them by nominal error, ``place`` is each row's place (from 1), ``devs`` its certified
+    deviation (``None`` without a finite bound), ``dmax`` the largest; bubble areas share
+    ``sizeref``, and ``floor`` stands for a deviation of 0 (plotly hides a size of exactly 0)."""
+
+    rows: Sequence[Mapping[str, Any]]
+    ids: list[int]
+    order: list[int]
+    place: dict[int, int]
+    devs: dict[int, float | None]
+    dmax: float
+    sizeref: float
+    floor: float
+
+    @classmethod
+    def of(cls, rows: Sequence[Mapping[str, Any]]) -> _Bubbles:
+        ids = [int(r.get("index", i)) for i, r in enumerate(rows)]
+        n = len(rows)
+        order = sorted(range(n), key=lambda i: (float(rows[i]["objective"]), ids[i]))
+        place = {i: p + 1 for p, i in enumerate(order)}
+        devs = {i: _deviation(rows[i]) for i in range(n)}
+        known = [d for d in devs.values() if d is not None]
+        dmax = max(known, default=0.0)
+        scale = dmax if dmax > 0 else 1.0
+        sizeref = 2.0 * scale / MAX_BUBBLE_PX**2
+        floor = 1e-9 * scale  # plotly hides a size of exactly 0; sizemin then shows it
+        return cls(rows, ids, order, place, devs, dmax, sizeref, floor)
+
+    @property
+    def n(self) -> int:
+        return len(self.rows)
+
+    @property
+    def bubble(self) -> dict:
+        """The marker settings every bubble shares."""
+        return {"sizemode": "area", "sizeref": self.sizeref, "sizemin": MIN_BUBBLE_PX}
+
+    def group(self, ids_in: list[int]) -> dict:
+        """``x``, ``y``, ``customdata`` and ``text`` of a trace of the rows ``ids_in``."""
+        rows, place = self.rows, self.place
+        return {
+            "x": [place[i] for i in ids_in],
+            "y": [float(rows[i]["objective"]) for i in ids_in],
+            "customdata": [self.ids[i] for i in ids_in],
+            "text": [_bubble_text(rows[i], place[i], self.n) for i in ids_in],
+        }
+
+
+_BUBBLE_HOVER = "%{text}<extra></extra>"
+
+
+def _add_design_bubbles(fig: go.Figure, b: _Bubbles) -> None:
+    """The traces ``certified`` and ``not certified`` (bubbles) and ``waiting`` (hollow
+    markers for the rows without a finite bound)."""
+    drawn = [i for i in b.order if b.devs[i] is not None]
+    certified = [i for i in drawn if b.rows[i].get("status") == "optimal"]
+    uncertified = [i for i in drawn if b.rows[i].get("status") != "optimal"]
+    waiting = [i for i in b.order if b.devs[i] is None]
     for name, members, colour in (
         (CERTIFIED, certified, CERTIFIED_COLOUR),
         (UNCERTIFIED, uncertified, UNCERTIFIED_COLOUR),
     ):
         fig.add_scatter(
-            **group(members),
+            **b.group(members),
             mode="markers",
             name=name,
-            hovertemplate=hover,
+            hovertemplate=_BUBBLE_HOVER,
             marker={
-                **bubble,
-                "size": [max(devs[i], floor) for i in members],
+                **b.bubble,
+                "size": [max(b.devs[i], b.floor) for i in members],
                 "color": colour,
                 "opacity": 0.7,
                 "line": {"color": "white", "width": 1},
             },
         )
     fig.add_scatter(
-        **group(waiting),
+        **b.group(waiting),
         mode="markers",
         name=WAITING,
-        hovertemplate=hover,
+        hovertemplate=_BUBBLE_HOVER,
         marker={
             "symbol": "circle-open",
             "size": 12,
@@ -496,24 +551,34 @@ def robust_bubbles(
             "line": {"width": 2, "color": WAITING_COLOUR},
         },
     )
-    sel = [i for i in range(n) if selected is not None and ids[i] == int(selected)]
-    ring = group(sel)
+
+
+def _add_selected_ring(fig: go.Figure, b: _Bubbles, selected: int | None) -> None:
+    """The trace ``selected``: a ring around the selected row's bubble (empty without one)."""
+    sel = [i for i in range(b.n) if selected is not None and b.ids[i] == int(selected)]
+    floor, devs = b.floor, b.devs
     ring_sizes = [1.8 * max(devs[i], floor) if devs[i] is not None else 2.0 * floor for i in sel]
     fig.add_scatter(
-        **ring,
+        **b.group(sel),
         mode="markers",
         name=SELECTED,
-        hovertemplate=hover,
+        hovertemplate=_BUBBLE_HOVER,
         marker={
             "symbol": "circle-open",
             "size": ring_sizes,
             "sizemode": "area",
-            "sizeref": sizeref,
+            "sizeref": b.sizeref,
             "sizemin": MIN_BUBBLE_PX + 8,
             "color": "black",
             "line": {"width": 3, "color": "black"},
         },
     )
+
+
+def _add_size_key(fig: go.Figure, b: _Bubbles) -> None:
+    """The trace ``size key``: three reference deviations on an axis of their own (none when
+    no deviation is positive)."""
+    dmax = b.dmax
     key_values = [_nice(dmax), _nice(dmax) / 2.0, _nice(dmax) / 4.0] if dmax > 0 else []
     fig.add_scatter(
         x=[1.0] * len(key_values),
@@ -529,8 +594,13 @@ def robust_bubbles(
         cliponaxis=False,
         xaxis="x2",
         yaxis="y2",
-        marker={**bubble, "size": key_values, "color": "#cccccc", "line": {"color": "#888"}},
+        marker={**b.bubble, "size": key_values, "color": "#cccccc", "line": {"color": "#888"}},
     )
+
+
+def _bubble_axes(fig: go.Figure, b: _Bubbles) -> None:
+    """The designs' axis (one tick per place), the size key's hidden axes and its caption."""
+    n = b.n
     fig.update_layout(
         xaxis={
             "domain": [0.0, 0.84],
@@ -550,7 +620,7 @@ def robust_bubbles(
         annotations=[
             {
                 "text": "growth of the error<br>within eps (area)"
-                if dmax > 0
+                if b.dmax > 0
                 else "bubble area:<br>growth within eps",
                 "xref": "paper",
                 "yref": "paper",
@@ -564,4 +634,3 @@ def robust_bubbles(
             }
         ],
     )
-    return fig
