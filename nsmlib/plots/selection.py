@@ -109,111 +109,12 @@ def time_vs_objective(
         subplot_titles=("against continuous inversions", "against wall seconds"),
         horizontal_spacing=0.1,
     )
-
-    def label(subset: Sequence[int] | None) -> str:
-        if subset is None:
-            return "-"
-        return ", ".join(names[i] if names else str(i) for i in subset)
-
     for k, (name, res) in enumerate(searches.items()):
-        color = SEARCH_COLORS[k % len(SEARCH_COLORS)]
-        ev, sec, best = _trace_steps(res.trace)
-        hover = f"{name}: {{{label(res.subset)}}}<br>objective {res.objective:.5g}"
-        for col, xs, final in ((1, ev, res.evaluations), (2, sec, res.seconds)):
-            fig.add_trace(
-                go.Scatter(
-                    x=xs,
-                    y=best,
-                    mode="lines",
-                    line={"color": color, "shape": "hv", "width": 2.5},
-                    name=name,
-                    legendgroup=name,
-                    showlegend=col == 1,
-                    hovertemplate=f"{name}: %{{x:.4g}} -> best %{{y:.6g}}<extra></extra>",
-                ),
-                row=1,
-                col=col,
-            )
-            fig.add_trace(
-                go.Scatter(
-                    x=[max(final, 1e-3)],
-                    y=[res.objective],
-                    mode="markers",
-                    marker={"color": color, "size": 11, "symbol": "diamond"},
-                    name=f"{name} (final)",
-                    legendgroup=name,
-                    showlegend=False,
-                    hovertemplate=hover + "<extra></extra>",
-                ),
-                row=1,
-                col=col,
-            )
+        _add_search(fig, name, res, SEARCH_COLORS[k % len(SEARCH_COLORS)], names)
     if milp is not None:
-        steps = gap_trace_data(milp.trace, until=float(milp.seconds))
-        fig.add_trace(
-            go.Scatter(
-                x=steps["incumbent_x"],
-                y=steps["incumbent_y"],
-                mode="lines",
-                line={"color": INCUMBENT_COLOR, "shape": "hv", "width": 2.5},
-                name="MILP incumbent",
-                hovertemplate="MILP %{x:.2f} s: incumbent %{y:.6g}<extra></extra>",
-            ),
-            row=1,
-            col=2,
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=steps["bound_x"],
-                y=steps["bound_y"],
-                mode="lines",
-                line={"color": BOUND_COLOR, "shape": "hv", "width": 2.5, "dash": "dot"},
-                name="MILP dual bound",
-                hovertemplate="MILP %{x:.2f} s: bound %{y:.6g}<extra></extra>",
-            ),
-            row=1,
-            col=2,
-        )
-        if np.isfinite(milp.objective):
-            below = milp.objective - milp.bound if np.isfinite(milp.bound) else 0.0
-            fig.add_trace(
-                go.Scatter(
-                    x=[milp.seconds],
-                    y=[milp.objective],
-                    mode="markers",
-                    marker={"color": INCUMBENT_COLOR, "size": 15, "symbol": "star"},
-                    error_y={
-                        "type": "data",
-                        "symmetric": False,
-                        "array": [0.0],
-                        "arrayminus": [max(below, 0.0)],
-                        "color": BOUND_COLOR,
-                        "thickness": 2,
-                    },
-                    name=f"MILP ({milp.status})",
-                    hovertemplate=(
-                        f"MILP {milp.status}: {{{label(milp.selected)}}}<br>objective "
-                        f"{milp.objective:.5g}, bound {milp.bound:.5g}<extra></extra>"
-                    ),
-                ),
-                row=1,
-                col=2,
-            )
+        _add_milp(fig, milp, names)
     if reference is not None and np.isfinite(reference):
-        for col in (1, 2):
-            fig.add_trace(
-                go.Scatter(
-                    x=[None],
-                    y=[None],
-                    mode="lines",
-                    line={"color": "#7f7f7f", "dash": "dash"},
-                    name=reference_label,
-                    showlegend=col == 1,
-                ),
-                row=1,
-                col=col,
-            )
-            fig.add_hline(y=reference, line_dash="dash", line_color="#7f7f7f", row=1, col=col)
+        _add_reference(fig, reference, reference_label)
     axis = "log" if log_x else "linear"
     fig.update_xaxes(type=axis, title_text="continuous inversions", row=1, col=1)
     fig.update_xaxes(type=axis, title_text="seconds", row=1, col=2)
@@ -223,6 +124,125 @@ def time_vs_objective(
     fig.update_yaxes(type="log" if log_y else "linear", row=1, col=2)
     styled(fig, margin=_MARGIN, title=heading(title), height=height, width=width)
     return fig
+
+
+def _subset_label(subset: Sequence[int] | None, names: Sequence[str] | None) -> str:
+    """The inputs of ``subset`` by name (by index without ``names``); ``-`` for none."""
+    if subset is None:
+        return "-"
+    return ", ".join(names[i] if names else str(i) for i in subset)
+
+
+def _add_search(
+    fig: go.Figure, name: str, res: Any, color: str, names: Sequence[str] | None
+) -> None:
+    """One search of :func:`time_vs_objective` in both panels: its best objective as steps,
+    and its final point as a diamond."""
+    ev, sec, best = _trace_steps(res.trace)
+    hover = f"{name}: {{{_subset_label(res.subset, names)}}}<br>objective {res.objective:.5g}"
+    for col, xs, final in ((1, ev, res.evaluations), (2, sec, res.seconds)):
+        fig.add_trace(
+            go.Scatter(
+                x=xs,
+                y=best,
+                mode="lines",
+                line={"color": color, "shape": "hv", "width": 2.5},
+                name=name,
+                legendgroup=name,
+                showlegend=col == 1,
+                hovertemplate=f"{name}: %{{x:.4g}} -> best %{{y:.6g}}<extra></extra>",
+            ),
+            row=1,
+            col=col,
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=[max(final, 1e-3)],
+                y=[res.objective],
+                mode="markers",
+                marker={"color": color, "size": 11, "symbol": "diamond"},
+                name=f"{name} (final)",
+                legendgroup=name,
+                showlegend=False,
+                hovertemplate=hover + "<extra></extra>",
+            ),
+            row=1,
+            col=col,
+        )
+
+
+def _add_milp(fig: go.Figure, milp: Any, names: Sequence[str] | None) -> None:
+    """The MILP in the right panel: its incumbent and dual bound as steps, and its final design
+    as a star whose error bar reaches down to the bound."""
+    steps = gap_trace_data(milp.trace, until=float(milp.seconds))
+    fig.add_trace(
+        go.Scatter(
+            x=steps["incumbent_x"],
+            y=steps["incumbent_y"],
+            mode="lines",
+            line={"color": INCUMBENT_COLOR, "shape": "hv", "width": 2.5},
+            name="MILP incumbent",
+            hovertemplate="MILP %{x:.2f} s: incumbent %{y:.6g}<extra></extra>",
+        ),
+        row=1,
+        col=2,
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=steps["bound_x"],
+            y=steps["bound_y"],
+            mode="lines",
+            line={"color": BOUND_COLOR, "shape": "hv", "width": 2.5, "dash": "dot"},
+            name="MILP dual bound",
+            hovertemplate="MILP %{x:.2f} s: bound %{y:.6g}<extra></extra>",
+        ),
+        row=1,
+        col=2,
+    )
+    if not np.isfinite(milp.objective):
+        return
+    below = milp.objective - milp.bound if np.isfinite(milp.bound) else 0.0
+    fig.add_trace(
+        go.Scatter(
+            x=[milp.seconds],
+            y=[milp.objective],
+            mode="markers",
+            marker={"color": INCUMBENT_COLOR, "size": 15, "symbol": "star"},
+            error_y={
+                "type": "data",
+                "symmetric": False,
+                "array": [0.0],
+                "arrayminus": [max(below, 0.0)],
+                "color": BOUND_COLOR,
+                "thickness": 2,
+            },
+            name=f"MILP ({milp.status})",
+            hovertemplate=(
+                f"MILP {milp.status}: {{{_subset_label(milp.selected, names)}}}<br>objective "
+                f"{milp.objective:.5g}, bound {milp.bound:.5g}<extra></extra>"
+            ),
+        ),
+        row=1,
+        col=2,
+    )
+
+
+def _add_reference(fig: go.Figure, reference: float, reference_label: str) -> None:
+    """A dashed horizontal line at ``reference`` in both panels, with one legend entry."""
+    for col in (1, 2):
+        fig.add_trace(
+            go.Scatter(
+                x=[None],
+                y=[None],
+                mode="lines",
+                line={"color": "#7f7f7f", "dash": "dash"},
+                name=reference_label,
+                showlegend=col == 1,
+            ),
+            row=1,
+            col=col,
+        )
+        fig.add_hline(y=reference, line_dash="dash", line_color="#7f7f7f", row=1, col=col)
 
 
 def pair_objectives(
