@@ -97,23 +97,8 @@ def objective_vs_inks(
     DimensionError
         Lists whose lengths differ from ``counts``.
     """
-    d = np.asarray(counts)
-    if d.ndim != 1 or d.size == 0:
-        raise InputError("counts must be a non-empty list of numbers of inks")
-    if not (np.all(d == np.round(d)) and np.all(d >= 1) and np.all(np.diff(d) > 0)):
-        raise InputError(f"counts must be increasing positive integers, got {list(counts)}")
-    d = d.astype(int)
-    bf = np.asarray(brute_force, dtype=np.float64).reshape(-1)
-    if bf.size != d.size:
-        raise DimensionError(f"{bf.size} brute-force objectives for {d.size} numbers of inks")
-    if not np.all(np.isfinite(bf)):
-        raise InputError("the brute-force objectives must be finite")
+    d, bf = _checked_counts(counts, brute_force)
     runs = _runs(genetic, d.size)
-    lo = np.array([r.min() for r in runs])
-    hi = np.array([r.max() for r in runs])
-    mean = np.array([r.mean() for r in runs])
-    n_runs = sorted({r.size for r in runs})
-    runs_text = "/".join(str(n) for n in n_runs)
     x = d.tolist()
     fig = new_figure(
         title=heading(title),
@@ -125,6 +110,50 @@ def objective_vs_inks(
         legend=LEGEND_TOP,
     )
     fig.update_xaxes(tickmode="array", tickvals=x)
+    _add_genetic_band(fig, x, runs)
+    fig.add_trace(
+        go.Scatter(
+            x=x,
+            y=bf,
+            mode="lines+markers",
+            line={"color": BRUTE_COLOR, "width": 2.5},
+            marker={"size": 8},
+            name="brute force",
+            hovertemplate="D = %{x}: brute force %{y:.6g}<extra></extra>",
+        )
+    )
+    if milp:
+        _add_milp_markers(fig, x, milp)
+    return fig
+
+
+def _checked_counts(
+    counts: Sequence[int], brute_force: Sequence[float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """``counts`` as integers and ``brute_force`` as floats, once checked: increasing positive
+    integer counts (:class:`InputError`), one finite objective each (:class:`DimensionError`,
+    :class:`InputError`)."""
+    d = np.asarray(counts)
+    if d.ndim != 1 or d.size == 0:
+        raise InputError("counts must be a non-empty list of numbers of inks")
+    if not (np.all(d == np.round(d)) and np.all(d >= 1) and np.all(np.diff(d) > 0)):
+        raise InputError(f"counts must be increasing positive integers, got {list(counts)}")
+    d = d.astype(int)
+    bf = np.asarray(brute_force, dtype=np.float64).reshape(-1)
+    if bf.size != d.size:
+        raise DimensionError(f"{bf.size} brute-force objectives for {d.size} numbers of inks")
+    if not np.all(np.isfinite(bf)):
+        raise InputError("the brute-force objectives must be finite")
+    return d, bf
+
+
+def _add_genetic_band(fig: go.Figure, x: list[int], runs: list[np.ndarray]) -> None:
+    """The genetic runs' maximum, their minimum filled up to it, and their mean (dashed)."""
+    lo = np.array([r.min() for r in runs])
+    hi = np.array([r.max() for r in runs])
+    mean = np.array([r.mean() for r in runs])
+    n_runs = sorted({r.size for r in runs})
+    runs_text = "/".join(str(n) for n in n_runs)
     band = "rgba(255, 127, 14, 0.25)"
     fig.add_trace(
         go.Scatter(
@@ -162,50 +191,42 @@ def objective_vs_inks(
             hovertemplate="D = %{x}: genetic mean %{y:.6g}<extra></extra>",
         )
     )
+
+
+def _add_milp_markers(fig: go.Figure, x: list[int], milp: Mapping[int, Any]) -> None:
+    """One star per count the MILP ran for, filled when certified, its error bar down to the
+    bound; :class:`InputError` for a count not swept."""
+    unknown = sorted(set(int(k) for k in milp) - set(x))
+    if unknown:
+        raise InputError(f"MILP results for numbers of inks not swept: {unknown}")
+    keys = [k for k in x if k in milp]
+    obj = np.array([float(milp[k].objective) for k in keys])
+    bound = np.array([float(milp[k].bound) for k in keys])
+    cert = [bool(milp[k].certified) for k in keys]
+    down = np.where(np.isfinite(bound), np.maximum(obj - bound, 0.0), 0.0)
     fig.add_trace(
         go.Scatter(
-            x=x,
-            y=bf,
-            mode="lines+markers",
-            line={"color": BRUTE_COLOR, "width": 2.5},
-            marker={"size": 8},
-            name="brute force",
-            hovertemplate="D = %{x}: brute force %{y:.6g}<extra></extra>",
+            x=keys,
+            y=obj,
+            mode="markers",
+            marker={
+                "symbol": ["star" if c else "star-open" for c in cert],
+                "size": 15,
+                "color": BOUND_COLOR,
+                "line": {"color": BOUND_COLOR, "width": 1.5},
+            },
+            error_y={
+                "type": "data",
+                "symmetric": False,
+                "array": np.zeros_like(obj),
+                "arrayminus": down,
+                "color": BOUND_COLOR,
+            },
+            name="MILP (eq. 6), bar down to its bound; filled: certified",
+            customdata=bound,
+            text=["certified" if c else "open" for c in cert],
+            hovertemplate=(
+                "D = %{x}: MILP %{y:.6g}, bound %{customdata:.6g} (%{text})<extra></extra>"
+            ),
         )
     )
-    if milp:
-        unknown = sorted(set(int(k) for k in milp) - set(x))
-        if unknown:
-            raise InputError(f"MILP results for numbers of inks not swept: {unknown}")
-        keys = [k for k in x if k in milp]
-        obj = np.array([float(milp[k].objective) for k in keys])
-        bound = np.array([float(milp[k].bound) for k in keys])
-        cert = [bool(milp[k].certified) for k in keys]
-        down = np.where(np.isfinite(bound), np.maximum(obj - bound, 0.0), 0.0)
-        fig.add_trace(
-            go.Scatter(
-                x=keys,
-                y=obj,
-                mode="markers",
-                marker={
-                    "symbol": ["star" if c else "star-open" for c in cert],
-                    "size": 15,
-                    "color": BOUND_COLOR,
-                    "line": {"color": BOUND_COLOR, "width": 1.5},
-                },
-                error_y={
-                    "type": "data",
-                    "symmetric": False,
-                    "array": np.zeros_like(obj),
-                    "arrayminus": down,
-                    "color": BOUND_COLOR,
-                },
-                name="MILP (eq. 6), bar down to its bound; filled: certified",
-                customdata=bound,
-                text=["certified" if c else "open" for c in cert],
-                hovertemplate=(
-                    "D = %{x}: MILP %{y:.6g}, bound %{customdata:.6g} (%{text})<extra></extra>"
-                ),
-            )
-        )
-    return fig
