@@ -1,11 +1,15 @@
 """The result of a solve: the design, its re-simulated prediction, the certificate, the trace.
 
 :class:`TracePoint` is one progress event and :func:`relative_gap` the gap every method reports;
-both live here because every method, the plots and the apps read them.
+:class:`Certificate` is what every certified answer states (status, objective, bound, gap,
+seconds, nodes) with the gap rule in one place (:meth:`Certificate.gap_of`); the answers of the
+branch-and-bound searches, of the robustness check and :class:`InversionResult` extend it.  They
+live here because every method, the plots and the apps read them.
 """
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -79,8 +83,104 @@ def relative_gap(incumbent: float, bound: float, abs_gap: float = ABS_GAP) -> fl
     return diff / max(abs(incumbent), 1e-9)
 
 
+MINIMISE, MAXIMISE = 1, -1
+"""The sense of a certificate: a minimum has its bound below the objective, a maximum (the worst
+case of :mod:`nsmlib.robustness`) above."""
+
+CERTIFICATE_FIELDS = ("status", "objective", "bound", "gap", "seconds", "nodes")
+"""The fields every :class:`Certificate` has."""
+
+
 @dataclass(eq=False)
-class InversionResult:
+class Certificate:
+    r"""What a certified answer states.
+
+    Attributes
+    ----------
+    status
+        ``optimal`` (gap within tolerance), ``time_limit``, ``interrupted`` (stopped from
+        outside), ``infeasible`` or ``error`` (:data:`STATUSES`).
+    objective
+        The objective of the best design found (re-simulated).
+    bound
+        No design does better: a lower bound of a minimum, an upper bound of a maximum.
+    gap
+        :meth:`gap_of` of ``objective`` and ``bound``.
+    seconds
+        Wall time.
+    nodes
+        Nodes (boxes, LPs, subsets' boxes) the search bounded.
+    """
+
+    status: str
+    objective: float
+    bound: float
+    gap: float
+    seconds: float
+    nodes: int
+    # no defaults here: a dataclass takes a restated field's default from its bases
+
+    @property
+    def certified(self) -> bool:
+        return self.status == "optimal"
+
+    @staticmethod
+    def gap_of(
+        objective: float, bound: float, abs_gap: float = ABS_GAP, sense: int = MINIMISE
+    ) -> float:
+        r"""The gap rule: :func:`relative_gap` of the objective over the bound for a minimum,
+        of the bound over the objective for a maximum (:math:`(\beta - f) / \max(|\beta|,
+        10^{-9})`, as the worst case has always reported it)."""
+        if sense == MAXIMISE:
+            return relative_gap(bound, objective, abs_gap)
+        return relative_gap(objective, bound, abs_gap)
+
+    def certificate_dict(self) -> dict:
+        """The shared fields, JSON-ready (non-finite numbers as ``None``)."""
+        return {
+            "status": self.status,
+            "objective": _finite_or_none(self.objective),
+            "bound": _finite_or_none(self.bound),
+            "gap": _finite_or_none(self.gap),
+            "seconds": float(self.seconds),
+            "nodes": int(self.nodes),
+        }
+
+
+_DECORATING = threading.Lock()
+
+
+def certificate(cls=None, /, **options):
+    """:func:`dataclasses.dataclass` for a subclass of :class:`Certificate` that keeps its own
+    positional order.
+
+    A dataclass puts a base's fields first; the answers are built positionally
+    (``InversionResult("error", None, None, ...)``), so each subclass restates the shared fields
+    where its order has them (every one of :data:`CERTIFICATE_FIELDS`, checked here) and
+    inherits their meaning, :attr:`~Certificate.certified` and the gap rule.  ``options`` go to
+    :func:`~dataclasses.dataclass`.
+    """
+
+    def wrap(klass):
+        if not issubclass(klass, Certificate):
+            raise TypeError(f"{klass.__name__} does not extend Certificate")
+        own = klass.__dict__.get("__annotations__", {})
+        missing = [name for name in CERTIFICATE_FIELDS if name not in own]
+        if missing:
+            raise TypeError(f"{klass.__name__} must restate the certificate fields {missing}")
+        with _DECORATING:  # the base's fields are hidden while the subclass's are made
+            saved = Certificate.__dict__["__dataclass_fields__"]
+            delattr(Certificate, "__dataclass_fields__")
+            try:
+                return dataclass(klass, **options)
+            finally:
+                Certificate.__dataclass_fields__ = saved
+
+    return wrap if cls is None else wrap(cls)
+
+
+@certificate(eq=False)
+class InversionResult(Certificate):
     r"""A design with its certificate.
 
     Attributes
@@ -143,10 +243,6 @@ class InversionResult:
     tree: object | None = None
     forward_error: float | None = None
 
-    @property
-    def certified(self) -> bool:
-        return self.status == "optimal"
-
     def residual(self) -> np.ndarray | None:
         if self.prediction is None or self.target is None:
             return None
@@ -192,4 +288,15 @@ class InversionResult:
         )
 
 
-__all__ = ["ABS_GAP", "STATUSES", "InversionResult", "TracePoint", "relative_gap"]
+__all__ = [
+    "ABS_GAP",
+    "CERTIFICATE_FIELDS",
+    "MAXIMISE",
+    "MINIMISE",
+    "STATUSES",
+    "Certificate",
+    "InversionResult",
+    "TracePoint",
+    "certificate",
+    "relative_gap",
+]

@@ -53,18 +53,18 @@ finite (at most :math:`2^{\#\text{unstable}}` leaves).
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from nsmlib.bab.core import BranchAndBound, Search, StopRule, Tolerance, Trace
 from nsmlib.bab.search import LP_SLACK
-from nsmlib.bab.tree import NodeTable, stop_status
+from nsmlib.bab.tree import NodeTable
 from nsmlib.errors import InputError, SolverError
 from nsmlib.formulation.matrix import build_milp
-from nsmlib.result import ABS_GAP, TracePoint, relative_gap
+from nsmlib.result import ABS_GAP, Certificate, TracePoint, certificate
 
 RULES = ("violation", "fractional", "first", "triangle")
 r"""Branching rules, each over the unfixed unstable neurons violated at the node's LP point
@@ -163,8 +163,8 @@ class PhaseTree(NodeTable):
         return [n for n in self.nodes if n.parent == i]
 
 
-@dataclass
-class PhaseResult:
+@certificate
+class PhaseResult(Certificate):
     r"""The answer of :func:`phase_branch_and_bound`.
 
     Attributes
@@ -208,10 +208,6 @@ class PhaseResult:
     unstable: list[int]
     rule: str
     message: str = ""
-
-    @property
-    def certified(self) -> bool:
-        return self.status == "optimal"
 
 
 class PhaseLP:
@@ -389,101 +385,98 @@ def phase_branch_and_bound(
     t0 = time.perf_counter()
     if not isinstance(bounds, NetworkBounds):
         bounds = compute_bounds(network, lower, upper, method=bounds)
-    lp = PhaseLP(network, bounds, target)
-    t = lp.target
-    tree = PhaseTree()
-    trace: list[TracePoint] = []
-    heap: list[tuple[float, int, int]] = []
-    tick = itertools.count()
-    best = {"x": None, "f": np.inf}
-    closed = [np.inf]  # least bound of the closed leaves
+    search = _PhaseSearch(PhaseLP(network, bounds, target), rule, t0)
+    core = BranchAndBound(
+        search, tol=Tolerance(mip_gap, abs_gap), floor=0.0,
+        trace=Trace(t0=t0, source="phases"), every=True,
+    )  # fmt: skip
+    core.bound_nodes([(-1, 0, {})])
+    core.record(force=True)
+    stop = StopRule(deadline=t0 + float(time_limit), max_nodes=max_nodes, step_nodes=2)
+    reason = core.run(stop)
+    return _phase_result(core, search, reason or "node limit", abs_gap, t0)
 
-    def tol() -> float:
-        return max(abs_gap, mip_gap * abs(best["f"]))
 
-    def global_bound(pending: float = np.inf) -> float:
-        b = min(best["f"], closed[0], pending, heap[0][0] if heap else np.inf)
-        return max(float(b), 0.0)
+class _PhaseSearch(Search):
+    """The phase search's own part of :class:`~nsmlib.bab.core.BranchAndBound`: a node is
+    ``(parent, depth, fixed)`` until its LP is solved, then its id in :attr:`tree`."""
 
-    def evaluate(parent: int, depth: int, fixed: dict) -> PhaseNode:
+    def __init__(self, lp: PhaseLP, rule: str, t0: float) -> None:
+        self.lp, self.rule, self.t0 = lp, rule, t0
+        self.network, self.t = lp.network, lp.target
+        self.tree = PhaseTree()
+
+    def bound(self, core: BranchAndBound, nodes: list) -> None:
+        """One LP per node, in order (each reuses the previous node's basis)."""
+        for parent, depth, fixed in nodes:
+            self._evaluate(core, parent, depth, fixed)
+
+    def _evaluate(self, core: BranchAndBound, parent: int, depth: int, fixed: dict) -> None:
+        lp, tree = self.lp, self.tree
         node = PhaseNode(len(tree.nodes), parent, depth, fixed)
         tree.nodes.append(node)
         sol = lp.solve(fixed)
-        node.seconds = time.perf_counter() - t0
+        node.seconds = time.perf_counter() - self.t0
         if sol is None:
             node.status = "infeasible"
-            return node
+            return
         value, col = sol
         node.bound = max(value - LP_SLACK * (1.0 + abs(value)), 0.0)
         if parent >= 0:  # a child's LP is a restriction of its parent's
             node.bound = max(node.bound, tree.nodes[parent].bound)
         node.x = lp.design(col)
-        node.value = float(np.abs(network.forward(node.x) - t).sum())
-        if node.value < best["f"]:
-            best["x"], best["f"] = node.x.copy(), node.value
+        node.value = float(np.abs(self.network.forward(node.x) - self.t).sum())
+        core.offer(node.x.copy(), node.value)
         cands = violated(lp, col, fixed)
         node.violated = len(cands)
-        node.branch = choose_neuron(lp, col, fixed, rule, cands)
+        node.branch = choose_neuron(lp, col, fixed, self.rule, cands)
         if node.branch is None:  # the LP's point is a design of the net: exact
             node.status = "solved"
             node.bound = min(node.bound, node.value)
-            closed[0] = min(closed[0], node.bound)
+            core.close(node.bound)
         else:
             node.status = "open"
-            heapq.heappush(heap, (node.bound, next(tick), node.id))
-        return node
+            core.push(node.bound, node.id)
 
-    def record() -> None:
-        trace.append(
-            TracePoint(time.perf_counter() - t0, best["f"], global_bound(), "phases", len(tree))
-        )
+    def branch(self, core: BranchAndBound, parents: list) -> list:
+        """Both phases of the node's branching neuron, 0 first."""
+        kids = []
+        for _, nid in parents:
+            node = self.tree.nodes[nid]
+            node.status = "branched"
+            l, j = node.branch
+            kids += [(nid, node.depth + 1, {**node.fixed, (l, j): p}) for p in (0, 1)]
+        return kids
 
-    evaluate(-1, 0, {})
-    record()
-    reason = ""
-    while heap:
-        if best["f"] - global_bound() <= tol():
-            break
-        if max_nodes is not None and len(tree) + 2 > max_nodes:
-            reason = "node limit"
-            break
-        if time.perf_counter() - t0 >= time_limit:
-            reason = "time limit"
-            break
-        b, _, nid = heapq.heappop(heap)
-        node = tree.nodes[nid]
-        if b >= best["f"] - tol():
-            node.status = "pruned"
-            closed[0] = min(closed[0], node.bound)
-            continue
-        node.status = "branched"
-        l, j = node.branch
-        for phase in (0, 1):
-            evaluate(nid, node.depth + 1, {**node.fixed, (l, j): phase})
-        record()
-    for _, _, nid in heap:  # what is left: open, or pruned by the last incumbent
-        n = tree.nodes[nid]
-        n.status = "pruned" if n.bound >= best["f"] - tol() else "open"
-    bound = min(global_bound(), best["f"])
-    certified = not heap or best["f"] - bound <= tol()  # every leaf closed, or the gap
-    status, message = stop_status(certified, reason or "node limit")
-    if status == "optimal" and trace[-1].bound < bound:
-        record()
-    x = best["x"]
-    objective = float(np.abs(network.forward(x) - t).sum())
+    def pruned(self, core: BranchAndBound, item, bound: float) -> None:
+        self.tree.nodes[item].status = "pruned"
+
+
+def _phase_result(
+    core: BranchAndBound, search: _PhaseSearch, reason: str, abs_gap: float, t0: float
+) -> PhaseResult:
+    """The answer: what is left open is ``open`` (or ``pruned`` by the last incumbent)."""
+    for b, nid in core.frontier.entries():
+        search.tree.nodes[nid].status = "pruned" if core.prunable(b) else "open"
+    cert = core.certificate(reason, 0.0)
+    bound = min(cert.bound, core.incumbent.value)
+    if cert.status == "optimal" and core.trace.points[-1].bound < bound:
+        core.record(force=True)
+    x = core.incumbent.x
+    objective = float(np.abs(search.network.forward(x) - search.t).sum())
     return PhaseResult(
-        status=status,
+        status=cert.status,
         x=x,
         objective=objective,
         bound=bound,
-        gap=relative_gap(objective, bound, abs_gap),
-        nodes=len(tree),
+        gap=Certificate.gap_of(objective, bound, abs_gap),
+        nodes=len(search.tree),
         seconds=time.perf_counter() - t0,
-        tree=tree,
-        trace=trace,
-        unstable=[int((z >= 0).sum()) for z in lp.milp.z_cols],
-        rule=rule,
-        message=message,
+        tree=search.tree,
+        trace=core.trace.points,
+        unstable=[int((z >= 0).sum()) for z in search.lp.milp.z_cols],
+        rule=search.rule,
+        message=core.status(reason)[1],
     )
 
 

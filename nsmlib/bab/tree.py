@@ -27,19 +27,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from nsmlib.bab.core import stop_status  # noqa: F401  (its old home)
+
 STATUSES = ("branched", "pruned", "piece", "point", "infeasible", "open")
-
-
-def stop_status(certified: bool, reason: str) -> tuple[str, str]:
-    """A search's ``(status, message)`` from whether it certified and what stopped it
-    (``"stopped"``, ``"node limit"``, ``"stalled"`` or the time limit)."""
-    if certified:
-        return "optimal", "certified: gap within tolerance"
-    if reason == "stopped":
-        return "interrupted", "stopped from outside"
-    if reason == "stalled":
-        return "time_limit", "stalled: the bound was still 0"
-    return "time_limit", "node limit reached" if reason == "node limit" else "time limit reached"
 
 
 @dataclass
