@@ -177,6 +177,39 @@ def brute_force_selection(
     ev = evaluator or SubsetEvaluator(network, targets, lower, upper, certify=certify, **options)
     cand = _candidates(candidates, ev.network.input_size)
     sizes = _sizes(ev, cand, select)
+    _check_count(cand, sizes, limit, force)
+    subsets = [s for d in sizes for s in itertools.combinations(cand, d)]
+    sweep = _Sweep(t0, ev, client, progress)
+    if not ev.certify:
+        sweep.exhaust(ev, subsets, "brute force")
+        status, bound, gap = "heuristic", -np.inf, np.inf
+    else:
+        order, starts = sweep.heuristic_order(subsets) if prune else (subsets, {})
+
+        def cutoff():
+            return sweep.best[0] if prune and np.isfinite(sweep.best[0]) else None
+
+        sweep.exhaust(ev, order, "brute force (MILP)", cutoff=cutoff, starts=starts)
+        bound = min(e.bound for e in sweep.evaluated.values())
+        gap = relative_gap(sweep.best[0], bound)
+        status = "optimal" if _gap_closed(gap, ev.mip_gap) else "time_limit"
+    return _result(
+        "brute force",
+        sweep.best[1],
+        t0,
+        sweep.count(),
+        bound=float(bound),
+        gap=float(gap),
+        status=status,
+        evaluated=sweep.evaluated,
+        trace=sweep.trace,
+        candidates=cand,
+    )
+
+
+def _check_count(cand: Sequence[int], sizes: list[int], limit: int, force: bool) -> None:
+    """:class:`InputError` when the subsets of ``sizes`` of ``cand`` are more than ``limit``
+    (unless ``force``)."""
     total = sum(count_subsets(len(cand), d) for d in sizes)
     if total > limit and not force:
         what = (
@@ -188,78 +221,85 @@ def brute_force_selection(
             f"brute force over {what} exceeds the limit of {limit}; pass force=True, fewer "
             "candidates or a smaller select"
         )
-    subsets = [s for d in sizes for s in itertools.combinations(cand, d)]
-    first = ev.evaluations
-    heur: SubsetEvaluator | None = None
-    best: list = [np.inf, None]  # best objective known, its evaluation
-    trace: list[tuple[int, float, float]] = []
-    evaluated: dict[Subset, SubsetEvaluation] = {}
 
-    remote = [0]  # evaluations made on the client's workers
 
-    def count() -> int:
-        return ev.evaluations - first + (heur.evaluations if heur is not None else 0) + remote[0]
+class _Sweep:
+    """The state of one brute force: the best objective known and its evaluation (``best``),
+    the trace of ``(evaluations, seconds, best)`` rows, and every subset's evaluation
+    (``evaluated``, the MILP's when certified)."""
 
-    def record(e: SubsetEvaluation, table: bool = True) -> None:
+    def __init__(self, t0: float, ev: SubsetEvaluator, client, progress: bool) -> None:
+        self.t0 = t0
+        self.ev = ev
+        self.client = client
+        self.progress = progress
+        self.first = ev.evaluations
+        self.heur: SubsetEvaluator | None = None
+        self.best: list = [np.inf, None]  # best objective known, its evaluation
+        self.trace: list[tuple[int, float, float]] = []
+        self.evaluated: dict[Subset, SubsetEvaluation] = {}
+        self.remote = 0  # evaluations made on the client's workers
+
+    def count(self) -> int:
+        """Evaluations made so far, here and on the client's workers."""
+        heur = self.heur
+        return (
+            self.ev.evaluations
+            - self.first
+            + (heur.evaluations if heur is not None else 0)
+            + self.remote
+        )
+
+    def record(self, e: SubsetEvaluation, table: bool = True) -> None:
+        """Keep ``e`` (in the table when ``table``); a better design becomes the best (a MILP's
+        evaluation wins a tie), and a new evaluation adds a trace row."""
+        trace, best = self.trace, self.best
         before = trace[-1][0] if trace else 0
         if table:
-            evaluated[e.subset] = e
+            self.evaluated[e.subset] = e
         if (
             e.designs is not None
             and e.objective <= best[0]
             and (e.objective < best[0] or best[1] is None or best[1].method != "milp")
         ):
             best[0], best[1] = e.objective, e
-        if count() > before:
-            trace.append((count(), time.perf_counter() - t0, best[0]))
+        if self.count() > before:
+            trace.append((self.count(), time.perf_counter() - self.t0, best[0]))
 
-    def run(evaluator, order, desc, table=True, cutoff=lambda: None, starts=None):
-        for e, far in _evaluate_all(evaluator, order, client, cutoff, starts or {}, desc, progress):
-            remote[0] += int(far)
-            record(e, table=table)
+    def run(self, evaluator, order, desc, table=True, cutoff=lambda: None, starts=None):
+        """Evaluate the subsets of ``order`` (:func:`_evaluate_all`), recording and yielding
+        each evaluation."""
+        for e, far in _evaluate_all(
+            evaluator, order, self.client, cutoff, starts or {}, desc, self.progress
+        ):
+            self.remote += int(far)
+            self.record(e, table=table)
             yield e
 
-    if not ev.certify:
-        for _ in run(ev, subsets, "brute force"):
+    def exhaust(self, evaluator, order, desc, cutoff=lambda: None, starts=None) -> None:
+        """:meth:`run` to its end."""
+        for _ in self.run(evaluator, order, desc, cutoff=cutoff, starts=starts):
             pass
-        status, bound, gap = "heuristic", -np.inf, np.inf
-    else:
+
+    def heuristic_order(
+        self, subsets: list[Subset]
+    ) -> tuple[list[Subset], dict[Subset, np.ndarray | None]]:
+        """Evaluate every subset by the heuristic (kept out of the table): the subsets by
+        heuristic objective, and each one's heuristic designs (the MILPs' starts)."""
         starts: dict[Subset, np.ndarray | None] = {}
-        order = subsets
-        if prune:
-            heur = SubsetEvaluator(
-                ev.network,
-                ev.targets,
-                ev.lower,
-                ev.upper,
-                heuristic=ev.heuristic,
-                budget=ev.budget,
-                grid_steps=ev.grid_steps,
-                seed=ev.seed,
-                cache=ev.cache,
-            )
-            scores = {}
-            for h in run(heur, subsets, "brute force (heuristic)", table=False):
-                scores[h.subset], starts[h.subset] = h.objective, h.designs
-            order = sorted(subsets, key=lambda s: (scores[s], s))
-
-        def cutoff():
-            return best[0] if prune and np.isfinite(best[0]) else None
-
-        for _ in run(ev, order, "brute force (MILP)", cutoff=cutoff, starts=starts):
-            pass
-        bound = min(e.bound for e in evaluated.values())
-        gap = relative_gap(best[0], bound)
-        status = "optimal" if _gap_closed(gap, ev.mip_gap) else "time_limit"
-    return _result(
-        "brute force",
-        best[1],
-        t0,
-        count(),
-        bound=float(bound),
-        gap=float(gap),
-        status=status,
-        evaluated=evaluated,
-        trace=trace,
-        candidates=cand,
-    )
+        ev = self.ev
+        self.heur = SubsetEvaluator(
+            ev.network,
+            ev.targets,
+            ev.lower,
+            ev.upper,
+            heuristic=ev.heuristic,
+            budget=ev.budget,
+            grid_steps=ev.grid_steps,
+            seed=ev.seed,
+            cache=ev.cache,
+        )
+        scores = {}
+        for h in self.run(self.heur, subsets, "brute force (heuristic)", table=False):
+            scores[h.subset], starts[h.subset] = h.objective, h.designs
+        return sorted(subsets, key=lambda s: (scores[s], s)), starts
