@@ -88,94 +88,154 @@ def genetic_selection(
     """
     t0 = time.perf_counter()
     select = _check_select(select)
+    _check_settings(population, generations, mutation, crossover, tournament, elite)
+    ev = evaluator or SubsetEvaluator(network, targets, lower, upper, **options)
+    cand = _candidates(candidates, ev.network.input_size)
+    d = min(select, len(cand))
+    space = count_subsets(len(cand), d)
+    run = _Evolution(t0, ev, cand, d, np.random.default_rng(seed))
+    size = min(population, space)
+    pop = run.initial(size)
+    fit = [run.fitness(s) for s in pop]
+    run.history.append(run.best[0])
+    for g in _progress(range(generations), generations, "genetic algorithm", progress):
+        if len(run.evaluated) >= space:
+            break
+        pop = run.breed(pop, fit, size, elite, tournament, crossover, mutation)
+        fit = [run.fitness(s) for s in pop]
+        run.history.append(run.best[0])
+        if callback is not None:
+            callback(g + 1, run.snapshot())
+    return run.snapshot()
+
+
+def _check_settings(
+    population: int,
+    generations: int,
+    mutation: float,
+    crossover: float,
+    tournament: int,
+    elite: int,
+) -> None:
+    """:class:`InputError` for settings :func:`genetic_selection` cannot run with."""
     if population < 2 or generations < 0 or tournament < 1 or not 0 <= elite < population:
         raise InputError(
             "need population >= 2, generations >= 0, tournament >= 1 and 0 <= elite < population"
         )
     if not (0.0 <= mutation <= 1.0 and 0.0 <= crossover <= 1.0):
         raise InputError("mutation and crossover are probabilities in [0, 1]")
-    ev = evaluator or SubsetEvaluator(network, targets, lower, upper, **options)
-    cand = _candidates(candidates, ev.network.input_size)
-    d = min(select, len(cand))
-    space = count_subsets(len(cand), d)
-    rng = np.random.default_rng(seed)
-    first = ev.evaluations
-    evaluated: dict[Subset, SubsetEvaluation] = {}
-    trace: list[tuple[int, float, float]] = []
-    best: list = [np.inf, None]
 
-    def fitness(s: Subset) -> float:
+
+class _Evolution:
+    """One run of :func:`genetic_selection`: its generator, the fitness of subsets (every
+    evaluation kept in ``evaluated``, the best in ``best``, new ones in ``trace``), the best
+    objective per generation (``history``), and the genetic operators on ``d``-subsets of
+    ``cand``."""
+
+    def __init__(
+        self,
+        t0: float,
+        ev: SubsetEvaluator,
+        cand: list[int],
+        d: int,
+        rng: np.random.Generator,
+    ) -> None:
+        self.t0 = t0
+        self.ev = ev
+        self.cand = cand
+        self.d = d
+        self.rng = rng
+        self.first = ev.evaluations
+        self.evaluated: dict[Subset, SubsetEvaluation] = {}
+        self.trace: list[tuple[int, float, float]] = []
+        self.best: list = [np.inf, None]
+        self.history: list[float] = []
+
+    def fitness(self, s: Subset) -> float:
+        """:math:`f(S)`, recorded."""
+        ev, best = self.ev, self.best
         before = ev.evaluations
         e = ev(s)
-        evaluated[s] = e
+        self.evaluated[s] = e
         if e.designs is not None and e.objective < best[0]:
             best[0], best[1] = e.objective, e
         if ev.evaluations > before:
-            trace.append((ev.evaluations - first, time.perf_counter() - t0, best[0]))
+            self.trace.append((ev.evaluations - self.first, time.perf_counter() - self.t0, best[0]))
         return e.objective
 
-    def draw() -> Subset:
-        return tuple(sorted(int(i) for i in rng.choice(cand, size=d, replace=False)))
+    def draw(self) -> Subset:
+        """A subset drawn uniformly."""
+        return tuple(sorted(int(i) for i in self.rng.choice(self.cand, size=self.d, replace=False)))
 
-    def mutate(s: Subset) -> Subset:
-        out = [i for i in cand if i not in s]
+    def mutate(self, s: Subset) -> Subset:
+        """``s`` with one input swapped for a candidate not in it (``s`` when there is none)."""
+        out = [i for i in self.cand if i not in s]
         if not out:
             return s
         child = list(s)
-        child[int(rng.integers(d))] = int(rng.choice(out))
+        child[int(self.rng.integers(self.d))] = int(self.rng.choice(out))
         return tuple(sorted(child))
 
-    def cross(a: Subset, b: Subset) -> Subset:
+    def cross(self, a: Subset, b: Subset) -> Subset:
+        """The parents' common inputs, filled up with inputs drawn from the others."""
         common = sorted(set(a) & set(b))
         rest = sorted(set(a) ^ set(b))
-        pick = rng.choice(rest, size=d - len(common), replace=False) if rest else []
+        pick = self.rng.choice(rest, size=self.d - len(common), replace=False) if rest else []
         return tuple(sorted(common + [int(i) for i in pick]))
 
-    size = min(population, space)
-    pop: list[Subset] = []
-    for _ in range(100 * size):
-        if len(pop) == size:
-            break
-        s = draw()
-        if s not in pop:
-            pop.append(s)
-    fit = [fitness(s) for s in pop]
-    history = [best[0]]
+    def initial(self, size: int) -> list[Subset]:
+        """Up to ``size`` distinct subsets drawn at random (at most ``100 size`` draws)."""
+        pop: list[Subset] = []
+        for _ in range(100 * size):
+            if len(pop) == size:
+                break
+            s = self.draw()
+            if s not in pop:
+                pop.append(s)
+        return pop
 
-    def snapshot() -> SelectionResult:
-        return _result(
-            "genetic",
-            best[1],
-            t0,
-            ev.evaluations - first,
-            evaluated=dict(evaluated),
-            history=list(history),
-            trace=list(trace),
-            candidates=cand,
-        )
-
-    def pick() -> Subset:
-        idx = rng.integers(len(pop), size=tournament)
+    def pick(self, pop: list[Subset], fit: list[float], tournament: int) -> Subset:
+        """The fittest of ``tournament`` individuals drawn at random."""
+        idx = self.rng.integers(len(pop), size=tournament)
         return pop[min(idx, key=lambda i: (fit[i], pop[i]))]
 
-    for g in _progress(range(generations), generations, "genetic algorithm", progress):
-        if len(evaluated) >= space:
-            break
+    def breed(
+        self,
+        pop: list[Subset],
+        fit: list[float],
+        size: int,
+        elite: int,
+        tournament: int,
+        crossover: float,
+        mutation: float,
+    ) -> list[Subset]:
+        """The next generation: the ``elite`` fittest, then children of tournament winners
+        (crossed with probability ``crossover``, mutated with probability ``mutation``, and
+        mutated again, a few tries, while already in the generation)."""
+        rng = self.rng
         ranked = sorted(range(len(pop)), key=lambda i: (fit[i], pop[i]))
         new = [pop[i] for i in ranked[:elite]]
         while len(new) < size:
-            a, b = pick(), pick()
-            child = cross(a, b) if rng.random() < crossover else a
+            a, b = self.pick(pop, fit, tournament), self.pick(pop, fit, tournament)
+            child = self.cross(a, b) if rng.random() < crossover else a
             if rng.random() < mutation:
-                child = mutate(child)
+                child = self.mutate(child)
             for _ in range(10):
                 if child not in new:
                     break
-                child = mutate(child)
+                child = self.mutate(child)
             new.append(child)
-        pop = new
-        fit = [fitness(s) for s in pop]
-        history.append(best[0])
-        if callback is not None:
-            callback(g + 1, snapshot())
-    return snapshot()
+        return new
+
+    def snapshot(self) -> SelectionResult:
+        """The result so far."""
+        return _result(
+            "genetic",
+            self.best[1],
+            self.t0,
+            self.ev.evaluations - self.first,
+            evaluated=dict(self.evaluated),
+            history=list(self.history),
+            trace=list(self.trace),
+            candidates=self.cand,
+        )
