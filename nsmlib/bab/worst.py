@@ -62,24 +62,23 @@ gap.
 
 from __future__ import annotations
 
-import heapq
-import itertools
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 
+from nsmlib.bab.core import BranchAndBound, Search, StopRule, Tolerance, Trace
 from nsmlib.bab.threads import blas_threads
-from nsmlib.bab.tree import stop_status
 from nsmlib.bab.worst_bounds import node_bounds
 from nsmlib.bounds.crown import array_net
 from nsmlib.design import check_targets
+from nsmlib.design.snap import snap_boxes
 from nsmlib.errors import DimensionError, InputError
 from nsmlib.heuristics.adam import Adam
 from nsmlib.heuristics.gradient import loss_and_grad
-from nsmlib.result import ABS_GAP, TracePoint, relative_gap
+from nsmlib.result import ABS_GAP, MAXIMISE, Certificate, TracePoint, certificate
 
 ENUMERATE_POINTS = 64
 """A node with no free continuous input and at most this many grid points is evaluated at all
@@ -88,8 +87,8 @@ WIDTH_RATIO = 4.0
 """Split the widest input instead when the scored one is this many times narrower."""
 
 
-@dataclass
-class WorstResult:
+@certificate
+class WorstResult(Certificate):
     r"""The answer of :func:`worst_bab`.
 
     Attributes
@@ -124,10 +123,6 @@ class WorstResult:
     seconds: float
     trace: list[TracePoint] = field(default_factory=list)
     message: str = ""
-
-    @property
-    def certified(self) -> bool:
-        return self.status == "optimal"
 
 
 def ascent(
@@ -213,13 +208,9 @@ class Grid:
         self.any = bool(self.on.any())
 
     def snap(self, X: np.ndarray, lo: np.ndarray, up: np.ndarray) -> np.ndarray:
-        """Rows of ``X`` clipped into their boxes, gridded inputs rounded onto the grid."""
-        X = np.clip(X, lo, up)
-        if self.any:
-            g = self.on
-            k = np.round((X[:, g] - self.origin[g]) / self.steps[g])
-            X[:, g] = np.clip(self.origin[g] + k * self.steps[g], lo[:, g], up[:, g])
-        return X
+        """Rows of ``X`` clipped into their boxes, gridded inputs rounded onto the grid
+        (:func:`~nsmlib.design.snap.snap_boxes`)."""
+        return snap_boxes(X, lo, up, self.origin, self.steps)
 
     def shrink(self, lo: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The smallest box holding every grid point of ``[lo, up]``."""
@@ -256,36 +247,34 @@ class Grid:
         return self.snap(X, lo[None], up[None])
 
 
-class _WorstSearch:
-    """Best-first search state: a max-heap of open boxes keyed by their upper bounds."""
+class _WorstSearch(Search):
+    """The worst case's own part of :class:`~nsmlib.bab.core.BranchAndBound` (which keeps the
+    boxes in a max-heap of their upper bounds): a node is ``(lo, up, data)``, its children are
+    bounded in one batch by :func:`~nsmlib.bab.worst_bounds.node_bounds`, and each new
+    incumbent is climbed (:func:`climb`)."""
 
-    def __init__(self, network, t, grid: Grid, *, mip_gap, abs_gap, batch, t0) -> None:
+    def __init__(self, network, t, grid: Grid, *, mip_gap, abs_gap, batch, t0, trace=None):
         self.network, self.net = network, array_net(network)
         self.t = t
         self.grid = grid
-        self.mip_gap, self.abs_gap, self.batch, self.t0 = mip_gap, abs_gap, batch, t0
-        self.heap: list[tuple[float, int]] = []
-        self.open: dict[int, tuple[np.ndarray, np.ndarray, float, dict]] = {}
-        self.closed_max = -np.inf
-        self.incumbent = -np.inf
-        self.x: np.ndarray | None = None
+        self.t0 = t0
+        self.core = BranchAndBound(
+            self, sense=MAXIMISE, tol=Tolerance(mip_gap, abs_gap), batch=batch, trace=trace
+        )
         self.climbed = -np.inf
-        self.nodes = 0
-        self._ids = itertools.count()
 
     # -- state ------------------------------------------------------------------------------
-    def tol(self) -> float:
-        return max(self.abs_gap, self.mip_gap * abs(self.incumbent))
+    @property
+    def incumbent(self) -> float:
+        return self.core.incumbent.value
 
-    def bound(self) -> float:
-        """Largest bound over open and pruned boxes, and the incumbent."""
-        b = max(self.closed_max, self.incumbent)
-        if self.heap:
-            b = max(b, -self.heap[0][0])
-        return float(b)
+    @property
+    def x(self) -> np.ndarray | None:
+        return self.core.incumbent.x
 
-    def certified(self) -> bool:
-        return np.isfinite(self.incumbent) and self.bound() - self.incumbent <= self.tol()
+    @property
+    def nodes(self) -> int:
+        return self.core.nodes
 
     def objective(self, X: np.ndarray) -> np.ndarray:
         return np.abs(self.net.forward(X) - self.t).sum(-1)
@@ -294,10 +283,9 @@ class _WorstSearch:
         """Take the worst row of ``X`` as incumbent if it beats the current one."""
         vals = self.objective(X)
         i = int(np.argmax(vals))
-        if vals[i] > self.incumbent:
-            self.incumbent, self.x = float(vals[i]), X[i].copy()
+        self.core.offer(X[i].copy(), float(vals[i]))
 
-    def climb(self) -> None:
+    def candidates(self, core: BranchAndBound) -> None:
         """Improve a new incumbent by :func:`climb` over the box (gridded inputs kept)."""
         if self.x is None or self.incumbent <= self.climbed:
             return
@@ -311,39 +299,18 @@ class _WorstSearch:
         self.offer(x[None])
         self.climbed = self.incumbent
 
-    def close(self, bound: float) -> None:
-        self.closed_max = max(self.closed_max, bound)
-
-    def push(self, lo, up, bound: float, data: dict) -> None:
-        if bound <= self.incumbent + self.tol():
-            self.close(bound)
-            return
-        i = next(self._ids)
-        self.open[i] = (lo, up, bound, data)
-        heapq.heappush(self.heap, (-bound, i))
-
     # -- the search -------------------------------------------------------------------------
-    def step(self) -> None:
-        """Split up to ``batch`` boxes of largest bound and bound their children."""
-        parents = []
-        while self.heap and len(parents) < self.batch:
-            _, i = heapq.heappop(self.heap)
-            lo, up, bound, data = self.open.pop(i)
-            if bound <= self.incumbent + self.tol():
-                self.close(bound)
-                continue
-            parents.append((lo, up, bound, data))
+    def branch(self, core: BranchAndBound, parents: list) -> list:
+        """Both halves of each box; a child starts from its parent's bound."""
         kids = []
-        for lo, up, bound, data in parents:
-            d, left_up, right_lo = self.branch(lo, up, data["slope"])
+        for bound, (lo, up, data) in parents:
+            d, left_up, right_lo = self._split(lo, up, data["slope"])
             lu, rl = up.copy(), lo.copy()
             lu[d], rl[d] = left_up, right_lo
             kids += [(lo, lu, bound, data), (rl, up, bound, data)]
-        if kids:
-            self.evaluate(kids)
-        self.climb()
+        return kids
 
-    def branch(self, lo, up, slope) -> tuple[int, float, float]:
+    def _split(self, lo, up, slope) -> tuple[int, float, float]:
         r"""Split input :math:`\arg\max_i |\partial_i g| (u_i - l_i)` among the free ones."""
         free = self.grid.free(lo[None], up[None])[0]
         w = up - lo
@@ -359,17 +326,16 @@ class _WorstSearch:
         mid = 0.5 * (lo[d] + up[d])
         return d, float(mid), float(mid)
 
-    def evaluate(self, boxes: list) -> None:
+    def bound(self, core: BranchAndBound, boxes: list) -> None:
         """Enumerate the small gridded boxes, bound the others (one batch), push or prune."""
         lo = np.stack([b[0] for b in boxes])
         up = np.stack([b[1] for b in boxes])
-        self.nodes += len(boxes)
         exact = self.grid.points(lo, up) <= ENUMERATE_POINTS
         for i in np.flatnonzero(exact):
             X = self.grid.all_points(lo[i], up[i])
             vals = self.objective(X)
             self.offer(X)
-            self.close(float(vals.max()))
+            core.close(float(vals.max()))
         rest = np.flatnonzero(~exact)
         if not rest.size:
             return
@@ -394,15 +360,15 @@ class _WorstSearch:
                 "slope": nb.slope[j],
                 "prior": tuple([p[j].copy() for p in side] for side in nb.prior),
             }
-            self.push(lo[i], up[i], bound, data)
+            core.settle(bound, (lo[i], up[i], data))
 
     def start(self, lo: np.ndarray, up: np.ndarray, starts: np.ndarray) -> None:
         self.root_lo, self.root_up = lo, up
         self.root_width = np.where(up > lo, up - lo, 1.0)
         self.n_relu = self.net.num_layers - 1
         self.offer(self.grid.snap(starts, lo[None], up[None]))
-        self.evaluate([(lo, up, np.inf, None)])
-        self.climb()
+        self.core.bound_nodes([(lo, up, np.inf, None)])
+        self.candidates(self.core)
 
 
 def worst_bab(
@@ -479,8 +445,9 @@ def worst_bab(
     grid = Grid(np.broadcast_to(o, (n,)).copy(), s)
     lo, up = grid.shrink(lo, up)
     with blas_threads(threads):
+        trace = Trace(sense=MAXIMISE, t0=t0, emit=on_progress)
         search = _WorstSearch(
-            network, t, grid, mip_gap=mip_gap, abs_gap=abs_gap, batch=batch, t0=t0
+            network, t, grid, mip_gap=mip_gap, abs_gap=abs_gap, batch=batch, t0=t0, trace=trace
         )
         cands = [0.5 * (lo + up)[None]]
         if starts is not None:
@@ -488,57 +455,26 @@ def worst_bab(
         if ascent_starts > 0:
             cut = t0 + 0.2 * time_limit
             cands.append(ascent(network, t, lo, up, ascent_starts, seed=seed, deadline=cut))
-        trace: list[TracePoint] = []
-        report = _reporter(search, trace, on_progress)
         search.start(lo, up, np.vstack(cands))
-        report()
-        reason = _run(search, deadline, stop, max_nodes, report)
-    return _result(network, t, search, trace, reason, abs_gap, t0)
+        search.core.record()
+        reason = search.core.run(StopRule(deadline=deadline, max_nodes=max_nodes, stop=stop))
+    return _result(network, t, search, reason, abs_gap, t0)
 
 
-def _reporter(search: _WorstSearch, trace: list, on_progress) -> Callable[[], None]:
-    """A closure that records a trace point whenever incumbent or bound improves."""
-    last = [-np.inf, np.inf]
-
-    def report() -> None:
-        inc, bnd = search.incumbent, search.bound()
-        if inc > last[0] or bnd < last[1]:
-            last[0], last[1] = max(inc, last[0]), min(bnd, last[1])
-            point = TracePoint(time.perf_counter() - search.t0, inc, bnd, "bab", search.nodes)
-            trace.append(point)
-            if on_progress is not None:
-                on_progress(point)
-
-    return report
-
-
-def _run(search: _WorstSearch, deadline, stop, max_nodes, report) -> str:
-    """Steps until certified or stopped; returns what stopped it (``""``: nothing)."""
-    while search.heap and not search.certified():
-        if stop is not None and stop.is_set():
-            return "stopped"
-        if time.perf_counter() >= deadline:
-            return "time limit"
-        if max_nodes is not None and search.nodes >= max_nodes:
-            return "node limit"
-        search.step()
-        report()
-    return ""
-
-
-def _result(network, t, search: _WorstSearch, trace, reason, abs_gap, t0) -> WorstResult:
+def _result(network, t, search: _WorstSearch, reason, abs_gap, t0) -> WorstResult:
+    core = search.core
     x = search.x
     objective = float(np.abs(network.forward(x) - t).sum())
-    bound = max(search.bound(), objective)
-    status, message = stop_status(search.certified(), reason)
+    bound = max(core.bound(), objective)
+    status, message = core.status(reason)
     return WorstResult(
-        status,
-        x,
-        objective,
-        bound,
-        relative_gap(bound, objective, abs_gap),
-        search.nodes,
-        time.perf_counter() - t0,
-        trace,
-        message,
+        status=status,
+        x=x,
+        objective=objective,
+        bound=bound,
+        gap=Certificate.gap_of(objective, bound, abs_gap, MAXIMISE),
+        nodes=core.nodes,
+        seconds=time.perf_counter() - t0,
+        trace=core.trace.points,
+        message=message,
     )

@@ -60,3 +60,24 @@ def _restore_total(out: np.ndarray, x: np.ndarray, space, s: float) -> None:
             i = int(np.argmin(np.where(room, frac, np.inf)))
             out[i] -= s
             frac[i] += 1
+
+
+def snap_boxes(X: np.ndarray, lo: np.ndarray, up: np.ndarray, origin, steps) -> np.ndarray:
+    r"""Rows of ``X`` clipped into their boxes (rows of ``lo``/``up``, or one box) with each
+    gridded input (``steps[i] > 0``) rounded to the nearest :math:`o_i + s_i k_i`,
+    :math:`k_i \in \mathbb Z`, and clipped into its box again.
+
+    The grid rule of the branch-and-bound searches (:mod:`nsmlib.bab.search`,
+    :mod:`nsmlib.bab.worst`, :mod:`nsmlib.methods.decomposition`), whose boxes end on grid
+    points; :func:`snap_designs` is the same rule on a whole design space (with its selection
+    and total).  Returns a new array.
+    """
+    X = np.clip(X, lo, up)
+    steps = np.asarray(steps)
+    g = steps > 0
+    if g.any():
+        lo, up = np.broadcast_to(lo, X.shape), np.broadcast_to(up, X.shape)
+        origin = np.asarray(origin)
+        k = np.round((X[:, g] - origin[g]) / steps[g])
+        X[:, g] = np.clip(origin[g] + k * steps[g], lo[:, g], up[:, g])
+    return X
