@@ -303,57 +303,9 @@ def nanosphere_cross_sections(
             col=1,
         )
     for c in range(m):
-        fig.add_shape(
-            type="rect",
-            x0=-half,
-            y0=-half,
-            x1=half,
-            y1=half,
-            line={"width": 0},
-            fillcolor=palette["host"],
-            layer="below",
-            row=1,
-            col=c + 1,
-        )
-        for j in range(n_layers - 1, -1, -1):  # outermost first, so inner layers lie on top
-            if t[c, j] <= 0.0:
-                continue
-            r = float(radii[c, j])
-            fig.add_shape(
-                type="circle",
-                x0=-r,
-                y0=-r,
-                x1=r,
-                y1=r,
-                fillcolor=palette[materials[j]],
-                line={"color": "rgba(40, 40, 40, 0.7)", "width": 1},
-                row=1,
-                col=c + 1,
-            )
-        axis_id = "" if c == 0 else str(c + 1)
-        fig.update_xaxes(range=[-half, half], visible=False, row=1, col=c + 1)
-        fig.update_yaxes(
-            range=[-half, half], visible=False, scaleanchor=f"x{axis_id}", row=1, col=c + 1
-        )
+        _add_cross_section(fig, c, t[c], radii[c], half, palette, materials)
     if with_spectra:
-        y = as_matrix(spectra, "spectra")
-        if y.shape[0] != m:
-            raise DimensionError(f"{y.shape[0]} spectra for {m} designs")
-        xs = np.arange(y.shape[1], dtype=float) if axis is None else np.asarray(axis, float)
-        for i, (row, label) in enumerate(zip(y, labels, strict=True)):
-            fig.add_scatter(
-                x=xs,
-                y=row,
-                mode="lines",
-                name=label,
-                line={"color": colour_at(i), "width": 2.5},
-                row=2,
-                col=1,
-            )
-        fig.update_xaxes(title_text="wavelength (nm)", row=2, col=1)
-        fig.update_yaxes(title_text=value_name, row=2, col=1)
-        for i, ann in enumerate(fig.layout.annotations[:m]):  # colour the titles like curves
-            ann.font = {"color": colour_at(i), "size": 12}
+        _add_spectra_panel(fig, spectra, axis, labels, value_name)
     styled(
         fig,
         title=heading(title),
@@ -362,3 +314,74 @@ def nanosphere_cross_sections(
         legend={"font": {"size": 10}},
     )
     return fig
+
+
+def _add_cross_section(
+    fig: go.Figure,
+    c: int,
+    thickness: np.ndarray,
+    radii: np.ndarray,
+    half: float,
+    palette: dict[str, str],
+    materials: Sequence[str],
+) -> None:
+    """Panel ``c + 1`` of the top row: the host square, then one disc per nonzero layer,
+    outermost first, so inner layers lie on top; equal axes of half-width ``half``."""
+    fig.add_shape(
+        type="rect",
+        x0=-half,
+        y0=-half,
+        x1=half,
+        y1=half,
+        line={"width": 0},
+        fillcolor=palette["host"],
+        layer="below",
+        row=1,
+        col=c + 1,
+    )
+    for j in range(len(thickness) - 1, -1, -1):  # outermost first, so inner layers lie on top
+        if thickness[j] <= 0.0:
+            continue
+        r = float(radii[j])
+        fig.add_shape(
+            type="circle",
+            x0=-r,
+            y0=-r,
+            x1=r,
+            y1=r,
+            fillcolor=palette[materials[j]],
+            line={"color": "rgba(40, 40, 40, 0.7)", "width": 1},
+            row=1,
+            col=c + 1,
+        )
+    axis_id = "" if c == 0 else str(c + 1)
+    fig.update_xaxes(range=[-half, half], visible=False, row=1, col=c + 1)
+    fig.update_yaxes(
+        range=[-half, half], visible=False, scaleanchor=f"x{axis_id}", row=1, col=c + 1
+    )
+
+
+def _add_spectra_panel(
+    fig: go.Figure, spectra: Any, axis: Any, labels: list[str], value_name: str
+) -> None:
+    """The bottom panel: one spectrum per design in its colour, the panel titles coloured to
+    match; :class:`DimensionError` unless there is one spectrum per design."""
+    m = len(labels)
+    y = as_matrix(spectra, "spectra")
+    if y.shape[0] != m:
+        raise DimensionError(f"{y.shape[0]} spectra for {m} designs")
+    xs = np.arange(y.shape[1], dtype=float) if axis is None else np.asarray(axis, float)
+    for i, (row, label) in enumerate(zip(y, labels, strict=True)):
+        fig.add_scatter(
+            x=xs,
+            y=row,
+            mode="lines",
+            name=label,
+            line={"color": colour_at(i), "width": 2.5},
+            row=2,
+            col=1,
+        )
+    fig.update_xaxes(title_text="wavelength (nm)", row=2, col=1)
+    fig.update_yaxes(title_text=value_name, row=2, col=1)
+    for i, ann in enumerate(fig.layout.annotations[:m]):  # colour the titles like curves
+        ann.font = {"color": colour_at(i), "size": 12}
