@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -177,9 +178,7 @@ def build(
     """
     import torch
 
-    from nsmlib.io.export import to_onnx, to_state_dict
     from nsmlib.physics import get
-    from nsmlib.surrogates.training import train_mlp
 
     torch.set_num_threads(1)
     r = recipe if recipe is not None else RECIPES[name]
@@ -188,93 +187,33 @@ def build(
     seed = r.get("seed", 0)
     n_samples = r["samples"] // (10 if quick else 1)
     epochs = max(5, r["epochs"] // (10 if quick else 1))
-    t0 = time.perf_counter()
-    X = sim.sample(n_samples, seed=seed)
-    Y = sim.simulate(X)
-    sim_seconds = time.perf_counter() - t0
-    lo, span = sim.lower.astype(float), (sim.upper - sim.lower).astype(float)
-    mean, std = Y.mean(axis=0), Y.std(axis=0) + 1e-12
-    U, Z = (X - lo) / span, (Y - mean) / std
-    X_val = sim.sample(max(500, n_samples // 10), seed=seed + 12345)
-    Y_val = sim.simulate(X_val)
+    data = _Samples.draw(sim, n_samples, seed)
     targets = selection_targets(r, sim)
     results, nets, modules = [], {}, {}
     for variant in r.get("variants", list(VARIANTS)):
         opts = VARIANTS[variant]
         t1 = time.perf_counter()
-        if "architecture" in r:
-            from nsmlib.surrogates.conv import Decoder, read_module, train_decoder
-
-            module, _, _ = train_decoder(
-                X, Y, sim.lower, sim.upper, Decoder.from_dict(r["architecture"]), epochs,
-                seed=seed, name=name, progress=progress,
-            )  # fmt: skip
-            net = read_module(module, sim.input_size, name)
+        net, module = _train_variant(r, opts, data, sim, name, epochs, seed, progress)
+        if module is not None:
             modules[variant] = module
-        else:
-            rep = train_mlp(
-                U,
-                Z,
-                r["hidden"],
-                epochs=epochs,
-                seed=seed,
-                name=name,
-                progress=progress,
-                box=(np.zeros(sim.input_size), np.ones(sim.input_size)),
-                **opts,
-            )
-            net = fold_normalisation(rep.network, lo, span, mean, std, name)
         train_seconds = time.perf_counter() - t1
-        pred_tr = net.forward(X)
-        val_rmse = float(np.sqrt(np.mean((net.forward(X_val) - Y_val) ** 2)))
-        row = {
-            "variant": variant,
-            "options": opts,
-            "train_rmse": float(np.sqrt(np.mean((pred_tr - Y) ** 2))),
-            "val_rmse": val_rmse,
-            "train_seconds": round(train_seconds, 1),
-            **measure(net, sim, targets, time_limit),
-        }
+        row = _variant_row(variant, opts, net, data, train_seconds, sim, targets, time_limit)
         results.append(row)
         nets[variant] = net
         if progress:
             print(
-                f"  {name} {variant:<10} val RMSE {val_rmse:.4g}, unstable LP "
+                f"  {name} {variant:<10} val RMSE {row['val_rmse']:.4g}, unstable LP "
                 f"{sum(row['unstable_lp'])}, solves {row['solves']}",
                 flush=True,
             )
-    plain = next((x for x in results if x["variant"] == "plain"), results[0])
-    ok = [x for x in results if x["val_rmse"] <= ACCURACY_SLACK * plain["val_rmse"]]
-    best = min(ok, key=_speed_key)
-    for x in results:
-        x["accurate_enough"] = x in ok
-        x["shipped"] = x is best
+    best = _choose(results)
     net = nets[best["variant"]]
-    if modules:  # convolutions ship as Conv nodes; a dense .pt would hold their matrices
-        from nsmlib.io.export import module_to_onnx
-
-        module_to_onnx(modules[best["variant"]], sim.input_size, out_dir / f"{name}.onnx")
-    else:
-        torch.save(to_state_dict(net), out_dir / f"{name}.pt")
-        to_onnx(net, out_dir / f"{name}.onnx")
+    _write_network(net, modules.get(best["variant"]) if modules else None, sim, out_dir, name)
     meta = {
-        "name": name,
-        "description": sim.description,
-        "domain": r["domain"],
-        "simulator": r["simulator"],
-        "input_names": list(sim.input_names),
-        "input_units": list(sim.input_units),
-        "input_lower": sim.lower.tolist(),
-        "input_upper": sim.upper.tolist(),
-        "constraints": sim.constraints,
-        "output_name": sim.output_name,
-        "output_axis": np.asarray(sim.output_axis, float).tolist(),
-        "output_axis_name": sim.output_axis_name,
-        "hidden": net.hidden_sizes if modules else r["hidden"],
-        **({"architecture": r["architecture"]} if modules else {}),
+        **_surrogate_meta(name, sim, r, net, bool(modules)),
         "train_rmse": best["train_rmse"],
         "val_rmse": best["val_rmse"],
-        "output_std": float(Y_val.std()),
+        "output_std": float(data.Y_val.std()),
         "variant": best["variant"],
         "variants": results,
         "selection": {
@@ -288,12 +227,152 @@ def build(
         "seed": seed,
         "samples": n_samples,
         "epochs": epochs,
-        "simulation_seconds": round(sim_seconds, 1),
+        "simulation_seconds": round(data.sim_seconds, 1),
         "quick": quick,
         "rebuild": f"python -m nsmlib.surrogates.build {name}",
     }
     (out_dir / f"{name}.json").write_text(json.dumps(meta, indent=1) + "\n")
     return meta
+
+
+@dataclass
+class _Samples:
+    r"""A recipe's seeded training and validation samples: ``X``, ``Y`` from the simulator,
+    ``U = (X - lo) / span`` and ``Z = (Y - mean) / std`` for training, ``X_val``, ``Y_val``
+    held out, and the seconds the training samples took to simulate."""
+
+    X: np.ndarray
+    Y: np.ndarray
+    lo: np.ndarray
+    span: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    U: np.ndarray
+    Z: np.ndarray
+    X_val: np.ndarray
+    Y_val: np.ndarray
+    sim_seconds: float
+
+    @classmethod
+    def draw(cls, sim, n_samples: int, seed: int) -> _Samples:
+        t0 = time.perf_counter()
+        X = sim.sample(n_samples, seed=seed)
+        Y = sim.simulate(X)
+        sim_seconds = time.perf_counter() - t0
+        lo, span = sim.lower.astype(float), (sim.upper - sim.lower).astype(float)
+        mean, std = Y.mean(axis=0), Y.std(axis=0) + 1e-12
+        U, Z = (X - lo) / span, (Y - mean) / std
+        X_val = sim.sample(max(500, n_samples // 10), seed=seed + 12345)
+        Y_val = sim.simulate(X_val)
+        return cls(X, Y, lo, span, mean, std, U, Z, X_val, Y_val, sim_seconds)
+
+
+def _train_variant(
+    r: dict,
+    opts: dict,
+    data: _Samples,
+    sim,
+    name: str,
+    epochs: int,
+    seed: int,
+    progress: bool,
+):
+    """Train one variant: ``(network in the simulator's units, torch module or None)``; the
+    module is the trained decoder of a convolutional recipe (``"architecture"``)."""
+    if "architecture" in r:
+        from nsmlib.surrogates.conv import Decoder, read_module, train_decoder
+
+        module, _, _ = train_decoder(
+            data.X, data.Y, sim.lower, sim.upper, Decoder.from_dict(r["architecture"]), epochs,
+            seed=seed, name=name, progress=progress,
+        )  # fmt: skip
+        return read_module(module, sim.input_size, name), module
+    from nsmlib.surrogates.training import train_mlp
+
+    rep = train_mlp(
+        data.U,
+        data.Z,
+        r["hidden"],
+        epochs=epochs,
+        seed=seed,
+        name=name,
+        progress=progress,
+        box=(np.zeros(sim.input_size), np.ones(sim.input_size)),
+        **opts,
+    )
+    return fold_normalisation(rep.network, data.lo, data.span, data.mean, data.std, name), None
+
+
+def _variant_row(
+    variant: str,
+    opts: dict,
+    net: NetworkDefinition,
+    data: _Samples,
+    train_seconds: float,
+    sim,
+    targets: np.ndarray,
+    time_limit: float,
+) -> dict:
+    """One variant's line of the comparison: its fit and :func:`measure`'s numbers."""
+    pred_tr = net.forward(data.X)
+    val_rmse = float(np.sqrt(np.mean((net.forward(data.X_val) - data.Y_val) ** 2)))
+    return {
+        "variant": variant,
+        "options": opts,
+        "train_rmse": float(np.sqrt(np.mean((pred_tr - data.Y) ** 2))),
+        "val_rmse": val_rmse,
+        "train_seconds": round(train_seconds, 1),
+        **measure(net, sim, targets, time_limit),
+    }
+
+
+def _choose(results: list[dict]) -> dict:
+    """The variant to ship (:func:`_speed_key` among those within ``ACCURACY_SLACK`` of the
+    plain fit's validation RMSE); marks every row ``accurate_enough`` and ``shipped``."""
+    plain = next((x for x in results if x["variant"] == "plain"), results[0])
+    ok = [x for x in results if x["val_rmse"] <= ACCURACY_SLACK * plain["val_rmse"]]
+    best = min(ok, key=_speed_key)
+    for x in results:
+        x["accurate_enough"] = x in ok
+        x["shipped"] = x is best
+    return best
+
+
+def _write_network(net: NetworkDefinition, module, sim, out_dir: Path, name: str) -> None:
+    """``<name>.onnx`` (and ``<name>.pt`` for a dense net): a convolutional ``module`` ships
+    as Conv nodes, since a dense ``.pt`` would hold their matrices."""
+    from nsmlib.io.export import to_onnx, to_state_dict
+
+    if module is not None:
+        from nsmlib.io.export import module_to_onnx
+
+        module_to_onnx(module, sim.input_size, out_dir / f"{name}.onnx")
+    else:
+        import torch
+
+        torch.save(to_state_dict(net), out_dir / f"{name}.pt")
+        to_onnx(net, out_dir / f"{name}.onnx")
+
+
+def _surrogate_meta(name: str, sim, r: dict, net: NetworkDefinition, conv: bool) -> dict:
+    """The metadata that describe the surrogate itself: the simulator's inputs and outputs, and
+    the architecture."""
+    return {
+        "name": name,
+        "description": sim.description,
+        "domain": r["domain"],
+        "simulator": r["simulator"],
+        "input_names": list(sim.input_names),
+        "input_units": list(sim.input_units),
+        "input_lower": sim.lower.tolist(),
+        "input_upper": sim.upper.tolist(),
+        "constraints": sim.constraints,
+        "output_name": sim.output_name,
+        "output_axis": np.asarray(sim.output_axis, float).tolist(),
+        "output_axis_name": sim.output_axis_name,
+        "hidden": net.hidden_sizes if conv else r["hidden"],
+        **({"architecture": r["architecture"]} if conv else {}),
+    }
 
 
 def write_report() -> None:
