@@ -315,15 +315,38 @@ def inversion_dashboard(
         row_heights=[0.56, 0.44],
         figure=figure_widget() if widget else None,
     )
-    legends = {"target": "legend", "gap": "legend2", "design": "legend3"}
-    for tr in _target_traces(t, p, as_vector(simulated), xs):
-        tr.legend = legends["target"]
+    _add_dashboard_traces(fig, t, p, as_vector(simulated), xs, gap, design, res)
+    fig.update_layout(
+        template=TEMPLATE,
+        width=width,
+        height=height,
+        margin={"l": 60, "r": 20, "t": 60, "b": 50},
+        barmode="overlay",
+    )
+    _place_panel_titles_and_legends(fig)
+    _dashboard_axes(fig, axis_name, design["range"]["range"])
+    return fig
+
+
+def _add_dashboard_traces(
+    fig: go.Figure,
+    t: np.ndarray | None,
+    p: np.ndarray | None,
+    simulated: np.ndarray | None,
+    xs: np.ndarray,
+    gap: dict,
+    design: dict,
+    res: dict,
+) -> None:
+    """The traces of the four dashboard panels, each panel's in its own legend."""
+    for tr in _target_traces(t, p, simulated, xs):
+        tr.legend = _DASHBOARD_LEGENDS["target"]
         fig.add_trace(tr, row=1, col=1)
     for tr in gap_traces(gap):
-        tr.legend = legends["gap"]
+        tr.legend = _DASHBOARD_LEGENDS["gap"]
         fig.add_trace(tr, row=1, col=2)
     for tr in design_traces(design, "v"):
-        tr.legend = legends["design"]
+        tr.legend = _DASHBOARD_LEGENDS["design"]
         fig.add_trace(tr, row=2, col=1)
     fig.add_trace(
         go.Bar(
@@ -337,20 +360,20 @@ def inversion_dashboard(
         row=2,
         col=2,
     )
-    fig.update_layout(
-        template=TEMPLATE,
-        width=width,
-        height=height,
-        margin={"l": 60, "r": 20, "t": 60, "b": 50},
-        barmode="overlay",
-    )
-    # legends top-right of their panels, titles top-left
+
+
+_DASHBOARD_LEGENDS = {"target": "legend", "gap": "legend2", "design": "legend3"}
+"""The legend of each dashboard panel that has one."""
+
+
+def _place_panel_titles_and_legends(fig: go.Figure) -> None:
+    """Legends top-right of their panels, titles top-left."""
     for panel, (xa, ya, ann) in DASHBOARD_PANELS.items():
         xd, yd = fig.layout[xa].domain, fig.layout[ya].domain
         a = fig.layout.annotations[ann]
         a.update(x=xd[0], xanchor="left", y=yd[1], yanchor="bottom", font={"size": 15})
-        if panel in legends:
-            fig.layout[legends[panel]] = {
+        if panel in _DASHBOARD_LEGENDS:
+            fig.layout[_DASHBOARD_LEGENDS[panel]] = {
                 "orientation": "h",
                 "x": xd[1],
                 "xanchor": "right",
@@ -359,12 +382,15 @@ def inversion_dashboard(
                 "bgcolor": "rgba(255,255,255,0)",
                 "font": {"size": 11},
             }
+
+
+def _dashboard_axes(fig: go.Figure, axis_name: str, design_range: Any) -> None:
+    """The four panels' axis titles; the design panel's value axis spans ``design_range``."""
     fig.update_xaxes(title_text=axis_name, row=1, col=1)
     fig.update_yaxes(title_text="value", row=1, col=1)
     fig.update_xaxes(title_text="seconds", rangemode="tozero", row=1, col=2)
     fig.update_yaxes(title_text=OBJECTIVE_TITLE, row=1, col=2)
-    fig.update_yaxes(title_text="value", range=design["range"]["range"], row=2, col=1)
+    fig.update_yaxes(title_text="value", range=design_range, row=2, col=1)
     fig.update_xaxes(automargin=True, row=2, col=1)
     fig.update_xaxes(title_text=axis_name, row=2, col=2)
     fig.update_yaxes(title_text="F(x) − t", zeroline=True, row=2, col=2)
-    return fig
