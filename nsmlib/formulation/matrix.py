@@ -161,53 +161,14 @@ def build_milp(
     n_hidden = len(network.layers) - 1
     stop = n_hidden if upto_layer is None else upto_layer
     rows = _Rows()
-    col_lo: list[np.ndarray] = [bounds.input_lower]
-    col_up: list[np.ndarray] = [bounds.input_upper]
-    integ: list[np.ndarray] = [np.zeros(network.input_size, dtype=np.int8)]
-    ncols = network.input_size
-    x_cols = np.arange(ncols)
+    cols = _Cols(bounds.input_lower, bounds.input_upper, network.input_size, relax)
+    x_cols = np.arange(network.input_size)
     v_cols = x_cols  # column of each entry of the running vector v, -1 where v_j == 0
     h_cols, z_cols = [], []
-
-    def new_cols(k: int, lo, up, integer: bool) -> np.ndarray:
-        nonlocal ncols
-        idx = np.arange(ncols, ncols + k)
-        ncols += k
-        col_lo.append(np.broadcast_to(np.asarray(lo, float), (k,)).copy())
-        col_up.append(np.broadcast_to(np.asarray(up, float), (k,)).copy())
-        integ.append(np.full(k, 1 if integer and not relax else 0, dtype=np.int8))
-        return idx
-
     for l in range(stop):
-        layer = network.layers[l]
-        lo, up = bounds.lower[l], bounds.upper[l]
-        keep = v_cols >= 0
-        kc = v_cols[keep]
-        w = layer.weight[:, keep]
-        b = layer.bias
-        act = np.flatnonzero(lo >= 0)
-        uns = np.flatnonzero((lo < 0) & (up > 0))
-        h = np.full(layer.out_features, -1)
-        z = np.full(layer.out_features, -1)
-        if act.size:
-            h[act] = new_cols(act.size, lo[act], up[act], False)
-            # h - W v = b
-            r = rows.add_block(-w[act], kc, b[act], b[act], f"relu_active[{l}]")
-            rows.add_entries(r, h[act], np.ones(act.size))
-        if uns.size:
-            h[uns] = new_cols(uns.size, 0.0, up[uns], False)
-            z[uns] = new_cols(uns.size, 0.0, 1.0, True)
-            # h - W v >= b
-            r = rows.add_block(-w[uns], kc, b[uns], INF, f"relu_lower[{l}]")
-            rows.add_entries(r, h[uns], np.ones(uns.size))
-            # h - W v - l z <= b - l
-            r = rows.add_block(-w[uns], kc, -INF, b[uns] - lo[uns], f"relu_upper[{l}]")
-            rows.add_entries(r, h[uns], np.ones(uns.size))
-            rows.add_entries(r, z[uns], -lo[uns])
-            # h - u z <= 0
-            r = rows.alloc(uns.size, -INF, 0.0, f"relu_on[{l}]")
-            rows.add_entries(r, h[uns], np.ones(uns.size))
-            rows.add_entries(r, z[uns], -up[uns])
+        h, z = _add_relu_layer(
+            rows, cols, network.layers[l], bounds.lower[l], bounds.upper[l], v_cols, l
+        )
         h_cols.append(h)
         z_cols.append(z)
         v_cols = h
@@ -216,42 +177,22 @@ def build_milp(
     e_cols = np.zeros(0, dtype=int)
     c_parts = None
     if upto_layer is None and target is not None:
-        out = network.layers[-1]
-        t = np.asarray(target, dtype=np.float64).reshape(-1)
-        if t.size != out.out_features:
-            raise DimensionError(
-                f"target has {t.size} entries but the network has {out.out_features} outputs"
-            )
-        keep = v_cols >= 0
-        kc = v_cols[keep]
-        w = out.weight[:, keep]
-        k = out.out_features
-        lo_out, up_out = bounds.lower[-1], bounds.upper[-1]
-        y_cols = new_cols(k, lo_out, up_out, False)
-        r = rows.add_block(-w, kc, out.bias, out.bias, "output")
-        rows.add_entries(r, y_cols, np.ones(k))
-        e_up = np.maximum(up_out - t, t - lo_out)
-        e_cols = new_cols(k, 0.0, np.maximum(e_up, 0.0), False)
-        eye = np.eye(k)
-        # e - y >= -t ; e + y >= t
-        r = rows.add_block(eye, e_cols, -t, INF, "l1_above")
-        rows.add_entries(r, y_cols, -np.ones(k))
-        r = rows.add_block(eye, e_cols, t, INF, "l1_below")
-        rows.add_entries(r, y_cols, np.ones(k))
-        weights = np.ones(k) if output_weights is None else np.asarray(output_weights, float)
+        y_cols, e_cols, weights = _add_l1_output(
+            rows, cols, network, bounds, target, v_cols, output_weights
+        )
         c_parts = (e_cols, weights)
 
-    c = np.zeros(ncols)
+    c = np.zeros(cols.n)
     if c_parts is not None:
         c[c_parts[0]] = c_parts[1]
     return MilpMatrices(
         c=c,
-        A=rows.matrix(ncols),
+        A=rows.matrix(cols.n),
         row_lower=np.concatenate(rows.lo) if rows.lo else np.zeros(0),
         row_upper=np.concatenate(rows.up) if rows.up else np.zeros(0),
-        col_lower=np.concatenate(col_lo),
-        col_upper=np.concatenate(col_up),
-        integrality=np.concatenate(integ),
+        col_lower=np.concatenate(cols.lo),
+        col_upper=np.concatenate(cols.up),
+        integrality=np.concatenate(cols.integ),
         x_cols=x_cols,
         h_cols=h_cols,
         z_cols=z_cols,
@@ -259,6 +200,108 @@ def build_milp(
         e_cols=e_cols,
         row_kinds=rows.kinds,
     )
+
+
+class _Cols:
+    """Columns being allocated: their bounds and integrality, ``n`` of them so far (the
+    inputs first); with ``relax`` no column is integer."""
+
+    def __init__(self, input_lower, input_upper, n_inputs: int, relax: bool) -> None:
+        self.lo: list[np.ndarray] = [input_lower]
+        self.up: list[np.ndarray] = [input_upper]
+        self.integ: list[np.ndarray] = [np.zeros(n_inputs, dtype=np.int8)]
+        self.n = n_inputs
+        self.relax = relax
+
+    def new(self, k: int, lo, up, integer: bool) -> np.ndarray:
+        """``k`` new columns with bounds ``lo <= . <= up``; their indices."""
+        idx = np.arange(self.n, self.n + k)
+        self.n += k
+        self.lo.append(np.broadcast_to(np.asarray(lo, float), (k,)).copy())
+        self.up.append(np.broadcast_to(np.asarray(up, float), (k,)).copy())
+        self.integ.append(np.full(k, 1 if integer and not self.relax else 0, dtype=np.int8))
+        return idx
+
+
+def _add_relu_layer(
+    rows: _Rows,
+    cols: _Cols,
+    layer,
+    lo: np.ndarray,
+    up: np.ndarray,
+    v_cols: np.ndarray,
+    l: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    r"""The rows of ReLU layer ``l``, :math:`h = \max(Wv + b, 0)` with pre-activation bounds
+    ``lo``, ``up``: an equality for a stably active neuron, the big-M rows with a binary
+    :math:`z` for an unstable one, nothing for a stably inactive one.  Returns the columns of
+    ``h`` and ``z`` (``-1`` where there is none)."""
+    keep = v_cols >= 0
+    kc = v_cols[keep]
+    w = layer.weight[:, keep]
+    b = layer.bias
+    act = np.flatnonzero(lo >= 0)
+    uns = np.flatnonzero((lo < 0) & (up > 0))
+    h = np.full(layer.out_features, -1)
+    z = np.full(layer.out_features, -1)
+    if act.size:
+        h[act] = cols.new(act.size, lo[act], up[act], False)
+        # h - W v = b
+        r = rows.add_block(-w[act], kc, b[act], b[act], f"relu_active[{l}]")
+        rows.add_entries(r, h[act], np.ones(act.size))
+    if uns.size:
+        h[uns] = cols.new(uns.size, 0.0, up[uns], False)
+        z[uns] = cols.new(uns.size, 0.0, 1.0, True)
+        # h - W v >= b
+        r = rows.add_block(-w[uns], kc, b[uns], INF, f"relu_lower[{l}]")
+        rows.add_entries(r, h[uns], np.ones(uns.size))
+        # h - W v - l z <= b - l
+        r = rows.add_block(-w[uns], kc, -INF, b[uns] - lo[uns], f"relu_upper[{l}]")
+        rows.add_entries(r, h[uns], np.ones(uns.size))
+        rows.add_entries(r, z[uns], -lo[uns])
+        # h - u z <= 0
+        r = rows.alloc(uns.size, -INF, 0.0, f"relu_on[{l}]")
+        rows.add_entries(r, h[uns], np.ones(uns.size))
+        rows.add_entries(r, z[uns], -up[uns])
+    return h, z
+
+
+def _add_l1_output(
+    rows: _Rows,
+    cols: _Cols,
+    network,
+    bounds,
+    target,
+    v_cols: np.ndarray,
+    output_weights: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""The output layer :math:`y = Wv + b` and the L1 error :math:`e \ge |y - t|`:
+    ``(y columns, e columns, objective weights of e)``; :class:`DimensionError` for a target
+    of the wrong size."""
+    out = network.layers[-1]
+    t = np.asarray(target, dtype=np.float64).reshape(-1)
+    if t.size != out.out_features:
+        raise DimensionError(
+            f"target has {t.size} entries but the network has {out.out_features} outputs"
+        )
+    keep = v_cols >= 0
+    kc = v_cols[keep]
+    w = out.weight[:, keep]
+    k = out.out_features
+    lo_out, up_out = bounds.lower[-1], bounds.upper[-1]
+    y_cols = cols.new(k, lo_out, up_out, False)
+    r = rows.add_block(-w, kc, out.bias, out.bias, "output")
+    rows.add_entries(r, y_cols, np.ones(k))
+    e_up = np.maximum(up_out - t, t - lo_out)
+    e_cols = cols.new(k, 0.0, np.maximum(e_up, 0.0), False)
+    eye = np.eye(k)
+    # e - y >= -t ; e + y >= t
+    r = rows.add_block(eye, e_cols, -t, INF, "l1_above")
+    rows.add_entries(r, y_cols, -np.ones(k))
+    r = rows.add_block(eye, e_cols, t, INF, "l1_below")
+    rows.add_entries(r, y_cols, np.ones(k))
+    weights = np.ones(k) if output_weights is None else np.asarray(output_weights, float)
+    return y_cols, e_cols, weights
 
 
 def layer_expression(network, milp: MilpMatrices, layer: int) -> tuple[sp.csr_matrix, np.ndarray]:
