@@ -255,6 +255,7 @@ def index(lessons: list[dict]) -> str:
         "machine, one solver thread; the quick run beside two CPU-bound processes (a class "
         "server in a lab), the full run on the quiet machine. Student time: an estimate of "
         "reading, running and trying the exercises.</p>"
+        "<p><a href='../docs/index.html'>The API reference</a> (<code>make docs</code>).</p>"
         "<table><thead><tr><th>#</th><th>lesson</th><th>you learn</th><th>needs</th>"
         "<th>app</th><th>quick run, busy</th><th>full run</th><th>student</th>"
         "<th>this build, quick (s)</th></tr></thead>"

@@ -11,9 +11,10 @@ Components (indices are plain integers):
 ``m.design.q[i]``, ``m.design.k[i]``
     selection binaries and grid integers, with the rows ``m.design.select_link``,
     ``.select_count``, ``.grid`` and ``.linear`` (present when the design space asks for them);
-``m.layer[l].relu_active``, ``.relu_lower``, ``.relu_upper``, ``.relu_on``, ``m.output``,
-``m.l1_above``, ``m.l1_below``
-    the constraints, row for row those of the matrix form.
+``m.layer[l].relu_active``, ``.relu_lower``, ``.relu_upper``, ``.relu_on``
+    the ReLU constraints,
+``m.output``, ``m.l1_above``, ``m.l1_below``
+    the output and L1 rows: the constraints, row for row those of the matrix form.
 
 The model is built from the sparse matrices with one ``LinearExpression`` per row, with the
 garbage collector paused, so it takes a fraction of a second for networks of the paper's sizes

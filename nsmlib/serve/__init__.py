@@ -4,19 +4,29 @@ the preheated pool, and the configuration of ``make serve`` (a class) and ``make
 The voila configuration file ``serve/voila.py`` of the repository calls :func:`configure`;
 ``make serve`` and ``make app`` load it with ``--Voila.config_file_paths=serve``.  It reads:
 
-``NSM_SERVED``     ``1`` for ``make serve`` (a class), unset for ``make app`` (one user)
-``NSM_TOKEN``      the token a visitor's first URL carries (``?token=...``); required to serve
-``NSM_IDLE``       seconds before an idle, unconnected kernel is culled (default 600; both
-                   ``make serve`` and ``make app``)
-``NSM_MAX_SOLVE``  cap on one solve's seconds (default 60), enforced in the kernels
-``NSM_POOL``       preheated kernels per app (default: sized to the machine)
-``NSM_CULL_INTERVAL``  seconds between two looks of the culler (default: IDLE / 10, 5 to 60)
-``NSM_CONNECT_GRACE``  seconds a kernel handed to a page waits for the page's websocket
-                   before it may be culled (default: ``NSM_IDLE``, at least 300)
-``NSM_CULL_CONNECTED``  ``1``: cull idle kernels even while a tab is connected (default: no)
-``NSM_PREHEAT_DENY``  a regex of the notebooks (full path) that get no preheated kernel
-``NSM_PLAIN_WIDGETS``  ``1``: figures carry plotly's widget code in their state (the way
-                   before :func:`install_plotly_widget_route`; for comparisons)
+``NSM_SERVED``
+    ``1`` for ``make serve`` (a class), unset for ``make app`` (one user)
+``NSM_TOKEN``
+    the token a visitor's first URL carries (``?token=...``); required to serve
+``NSM_IDLE``
+    seconds before an idle, unconnected kernel is culled (default 600; both
+    ``make serve`` and ``make app``)
+``NSM_MAX_SOLVE``
+    cap on one solve's seconds (default 60), enforced in the kernels
+``NSM_POOL``
+    preheated kernels per app (default: sized to the machine)
+``NSM_CULL_INTERVAL``
+    seconds between two looks of the culler (default: IDLE / 10, 5 to 60)
+``NSM_CONNECT_GRACE``
+    seconds a kernel handed to a page waits for the page's websocket
+    before it may be culled (default: ``NSM_IDLE``, at least 300)
+``NSM_CULL_CONNECTED``
+    ``1``: cull idle kernels even while a tab is connected (default: no)
+``NSM_PREHEAT_DENY``
+    a regex of the notebooks (full path) that get no preheated kernel
+``NSM_PLAIN_WIDGETS``
+    ``1``: figures carry plotly's widget code in their state (the way
+    before :func:`install_plotly_widget_route`; for comparisons)
 
 The modules: :mod:`.guard` (the kernel websocket guard), :mod:`.redact` (the token kept
 out of the kernels and the log), :mod:`.kernels` (the kernel manager), :mod:`.routes` (routes
