@@ -8,7 +8,7 @@ IDLE ?= 600
 MAX_SOLVE ?= 60
 CONSTRAINTS := requirements/constraints.txt
 
-.PHONY: help venv app serve test test-fast lab book lint fix bench bench-quick bench-deps surrogates lock clean
+.PHONY: help venv app serve test test-fast lab book docs lint fix bench bench-quick bench-deps surrogates lock clean
 
 help:
 	@echo "make app     serve the workbench apps with voila on http://localhost:$(PORT) (this machine only)"
@@ -16,6 +16,7 @@ help:
 	@echo "make test    run the whole test suite (notebooks and browser tests included)"
 	@echo "make lab     open the notebooks in JupyterLab"
 	@echo "make book    the course as a static site in build/book/ (every notebook run in quick mode)"
+	@echo "make docs    the API reference (Sphinx) in build/docs/, warnings as errors"
 	@echo "make lint    ruff check + format check;  make fix: apply formatting, strip notebooks"
 	@echo "make bench   run the benchmark suite and the core benchmark (by hand, never in make test)"
 	@echo "make bench-quick   a short benchmark suite (1 target per kind, 10 s limits)"
@@ -55,6 +56,10 @@ lab: $(STAMP)
 
 book: $(STAMP)
 	$(BIN)/python -m nsmlib.course.book --out build/book
+
+# -E: every page read again (autodoc does not notice a module added to a package)
+docs: $(STAMP)
+	$(BIN)/python -m sphinx -W --keep-going -E -b html docs build/docs
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
