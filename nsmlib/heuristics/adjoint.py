@@ -132,12 +132,7 @@ def adjoint_search(
     rng = np.random.default_rng(seed)
     u0 = _initial_u(network, targets, lo, up, starts, init, rng)
     S = u0.shape[1]
-    net = network.to_torch(torch.float32).to(dev)
-    for p in net.parameters():
-        p.requires_grad_(False)
-    lo_t = torch.as_tensor(lo, dtype=torch.float32, device=dev)
-    span_t = torch.as_tensor(up - lo, dtype=torch.float32, device=dev)
-    tt = torch.as_tensor(targets, dtype=torch.float32, device=dev)[:, None, :]
+    net, lo_t, span_t, tt = _torch_problem(network, targets, lo, up, dev)
     u = torch.as_tensor(u0, dtype=torch.float32, device=dev).clone()
     if boundary == "projection" and rows is not None and rows.m:
         rows.project_unit(u, lo, up)
@@ -145,21 +140,8 @@ def adjoint_search(
     opt = Adam([u], lr=lr)
     best_start = torch.full((k, S), float("inf"), device=dev)
     best_u = u.detach().clone()
-    reported = np.full(k, np.inf)
+    report = _Reporter(network, targets, lo, up, on_improve)
     stale, it = 0, 0
-
-    def report() -> None:
-        if on_improve is None:
-            return
-        j_best = torch.argmin(best_start, dim=1)
-        for j in range(k):
-            x = lo + best_u[j, int(j_best[j])].double().cpu().numpy() * (up - lo)
-            x = np.clip(x, lo, up)
-            obj = float(np.abs(network.forward(x) - targets[j]).sum())
-            if obj < reported[j] - 1e-12:
-                reported[j] = obj
-                on_improve(j, x, obj)
-
     for step in range(1, max_iter + 1):
         it = step
         opt.zero_grad()
@@ -177,7 +159,7 @@ def adjoint_search(
             best_u = torch.where(better[..., None], u.detach(), best_u)
         stale = 0 if bool(better.any()) else stale + 1
         if step % check_every == 0:
-            report()
+            report(best_start, best_u)
         if stale >= patience or (stop is not None and stop.is_set()):
             break
         if time_budget is not None and time.perf_counter() - t0 > time_budget:
@@ -192,6 +174,63 @@ def adjoint_search(
     # a start that never scored inside the box (boundary loss) falls back to its clipped design
     never = torch.isinf(best_start)
     best_u = torch.where(never[..., None], u.detach().clamp(0.0, 1.0), best_u)
+    xs, objs = _best_designs(net, network, targets, lo, up, (lo_t, span_t, tt), best_u)
+    report(best_start, best_u)
+    return xs, objs, it
+
+
+def _torch_problem(network, targets: np.ndarray, lo: np.ndarray, up: np.ndarray, dev):
+    """``(net, lo, span, targets)`` in float32 on ``dev``: the network without gradients, the
+    box's corner and widths, and the targets shaped ``(k, 1, m)`` against ``(k, S, m)``
+    outputs."""
+    import torch
+
+    net = network.to_torch(torch.float32).to(dev)
+    for p in net.parameters():
+        p.requires_grad_(False)
+    lo_t = torch.as_tensor(lo, dtype=torch.float32, device=dev)
+    span_t = torch.as_tensor(up - lo, dtype=torch.float32, device=dev)
+    tt = torch.as_tensor(targets, dtype=torch.float32, device=dev)[:, None, :]
+    return net, lo_t, span_t, tt
+
+
+class _Reporter:
+    """Calls ``on_improve(j, x, objective)`` for every target whose best design improved
+    (in float64, on the network itself) since it was last called."""
+
+    def __init__(self, network, targets: np.ndarray, lo: np.ndarray, up: np.ndarray, on_improve):
+        self.network = network
+        self.targets = targets
+        self.lo = lo
+        self.up = up
+        self.on_improve = on_improve
+        self.reported = np.full(len(targets), np.inf)
+
+    def __call__(self, best_start, best_u) -> None:
+        import torch
+
+        if self.on_improve is None:
+            return
+        lo, up, reported = self.lo, self.up, self.reported
+        j_best = torch.argmin(best_start, dim=1)
+        for j in range(len(self.targets)):
+            x = lo + best_u[j, int(j_best[j])].double().cpu().numpy() * (up - lo)
+            x = np.clip(x, lo, up)
+            obj = float(np.abs(self.network.forward(x) - self.targets[j]).sum())
+            if obj < reported[j] - 1e-12:
+                reported[j] = obj
+                self.on_improve(j, x, obj)
+
+
+def _best_designs(
+    net, network, targets: np.ndarray, lo: np.ndarray, up: np.ndarray, box: tuple, best_u
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each target's best start, rescored in float32 at its clipped best point, as a design
+    in the box, with its float64 objective."""
+    import torch
+
+    lo_t, span_t, tt = box
+    k, S, n = best_u.shape
     with torch.no_grad():
         xb = lo_t + best_u.clamp(0.0, 1.0) * span_t
         final = (net(xb.reshape(k * S, n)).reshape(k, S, -1) - tt).abs().sum(dim=2)
@@ -207,8 +246,7 @@ def adjoint_search(
         ]
     )
     objs = np.abs(network.forward(xs) - targets).sum(axis=1)
-    report()
-    return xs, objs, it
+    return xs, objs
 
 
 def adjoint_designs(
