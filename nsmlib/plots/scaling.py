@@ -91,6 +91,32 @@ def scaling_figure(
     ucol = len(titles)
     fig = make_subplots(rows=1, cols=ucol, horizontal_spacing=0.12 if ucol == 2 else 0.08,
                         subplot_titles=titles)  # fmt: skip
+    _add_time_traces(fig, x, seconds, certified, size_title)
+    _add_gap_traces(fig, x, gaps or {}, list(seconds), size_title)
+    _add_unstable_traces(fig, x, unstable, len(seconds), ucol)
+    if time_limit is not None:
+        fig.add_scatter(
+            x=[x.min(), x.max()], y=[time_limit, time_limit], mode="lines", name="time limit",
+            line={"dash": "dot", "color": "gray"}, row=1, col=1,
+        )  # fmt: skip
+    fig.update_xaxes(title_text=size_title, tickvals=list(x))
+    fig.update_yaxes(title_text="seconds", type="log" if log_time else None, row=1, col=1)
+    if gaps:
+        fig.update_yaxes(title_text="gap %", range=[0, 105], row=1, col=2)
+    fig.update_yaxes(title_text="unstable ReLUs", rangemode="tozero", row=1, col=ucol)
+    return styled(fig, title=heading(title), height=height, legend=LEGEND_TOP,
+                  margin={"l": 60, "r": 15, "t": 90, "b": 45})  # fmt: skip
+
+
+def _add_time_traces(
+    fig: go.Figure,
+    x: np.ndarray,
+    seconds: Mapping[str, object],
+    certified: Mapping[str, object] | None,
+    size_title: str,
+) -> None:
+    """Left panel: per method, the median seconds to certify with the range over targets as
+    error bars, and the number of targets certified in the hover."""
     for i, (method, secs) in enumerate(seconds.items()):
         med, lo, hi = spread(secs)
         if med.size != x.size:
@@ -111,15 +137,26 @@ def scaling_figure(
                            f"certified %{{customdata[2]:.0f}} of {n_targets}<extra></extra>"),
             row=1, col=1,
         )  # fmt: skip
-    for i, (method, gap) in enumerate((gaps or {}).items()):
+
+
+def _add_gap_traces(
+    fig: go.Figure,
+    x: np.ndarray,
+    gaps: Mapping[str, object],
+    methods: list[str],
+    size_title: str,
+) -> None:
+    """Middle panel: per method of ``gaps``, the median final gap in % with its range, in the
+    colour of the same method's times (``methods``, the methods of the left panel)."""
+    for i, (method, gap) in enumerate(gaps.items()):
         med, lo, hi = (100 * v for v in spread(np.clip(np.asarray(gap, dtype=float), 0, 1)))
         if med.size != x.size:
             raise DimensionError(f"{method}: {med.size} rows of gaps for {x.size} networks")
         fig.add_scatter(
             x=x, y=med, mode="lines+markers", name=f"{method}: final gap",
-            marker={"color": colour_at(list(seconds).index(method) if method in seconds else i),
+            marker={"color": colour_at(methods.index(method) if method in methods else i),
                     "size": 8, "symbol": "diamond"},
-            line={"color": colour_at(list(seconds).index(method) if method in seconds else i),
+            line={"color": colour_at(methods.index(method) if method in methods else i),
                   "dash": "dot"},
             error_y={"type": "data", "symmetric": False, "array": hi - med,
                      "arrayminus": med - lo},
@@ -127,24 +164,19 @@ def scaling_figure(
             "<extra></extra>",
             row=1, col=2,
         )  # fmt: skip
+
+
+def _add_unstable_traces(
+    fig: go.Figure, x: np.ndarray, unstable: Mapping[str, Sequence[float]], first: int, ucol: int
+) -> None:
+    """Right panel (column ``ucol``): per bound method, the unstable ReLUs of every network,
+    coloured from the ``first`` colour on."""
     for k, (name, counts) in enumerate(unstable.items()):
         c = np.asarray(counts, dtype=np.float64).reshape(-1)
         if c.size != x.size:
             raise DimensionError(f"{name}: {c.size} counts for {x.size} networks")
         fig.add_scatter(
             x=x, y=c, mode="lines+markers", name=f"{name}: unstable ReLUs",
-            marker={"symbol": "square", "color": colour_at(len(seconds) + k)},
-            line={"dash": "dash", "color": colour_at(len(seconds) + k)}, row=1, col=ucol,
+            marker={"symbol": "square", "color": colour_at(first + k)},
+            line={"dash": "dash", "color": colour_at(first + k)}, row=1, col=ucol,
         )  # fmt: skip
-    if time_limit is not None:
-        fig.add_scatter(
-            x=[x.min(), x.max()], y=[time_limit, time_limit], mode="lines", name="time limit",
-            line={"dash": "dot", "color": "gray"}, row=1, col=1,
-        )  # fmt: skip
-    fig.update_xaxes(title_text=size_title, tickvals=list(x))
-    fig.update_yaxes(title_text="seconds", type="log" if log_time else None, row=1, col=1)
-    if gaps:
-        fig.update_yaxes(title_text="gap %", range=[0, 105], row=1, col=2)
-    fig.update_yaxes(title_text="unstable ReLUs", rangemode="tozero", row=1, col=ucol)
-    return styled(fig, title=heading(title), height=height, legend=LEGEND_TOP,
-                  margin={"l": 60, "r": 15, "t": 90, "b": 45})  # fmt: skip
