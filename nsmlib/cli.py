@@ -2,17 +2,24 @@
 
 ::
 
-    nsmlib invert MODEL --target TARGET [--lower L] [--upper U] [--bounds auto|ibp|lp]
+    nsmlib invert MODEL --target TARGET [--lower L] [--upper U] [--bounds BOUND_METHOD]
                   [--time-limit S] [--threads N] [--mip-gap G] [--select D] [--grid K]
-                  [--sum S] [--method auto|milp|bab|enumeration|decomposition] [--json]
-                  [--html REPORT.html]
-    nsmlib bounds MODEL [--method ibp|lp|milp] [--select D] [--grid K] [--sum S]
+                  [--sum S] [--method SOLVE_METHOD] [--json] [--html REPORT.html]
+    nsmlib bounds MODEL [--method BOUND_METHOD] [--select D] [--grid K] [--sum S]
                   [--t-max S] [--workers N | --scheduler ADDR] [--json]
     nsmlib robustness MODEL --design X --target T --eps E [--relative] [--lower L] [--upper U]
                       [--time-limit S] [--threads N] [--method auto|bab|milp] [--json]
     nsmlib batch MODEL --targets FILE --out RESULTS.jsonl [--workers N | --scheduler ADDR]
                  [every option of invert]
     nsmlib surrogates [--json]
+
+``BOUND_METHOD`` is a name of :data:`nsmlib.bounds.BOUND_METHODS` (``auto``, ``ibp``,
+``crown``, ``lp``, ``milp``), ``SOLVE_METHOD`` one of :data:`nsmlib.methods.METHODS` (``auto``,
+``milp``, ``bab``, ``enumeration``, ``decomposition``), and ``MODEL`` a file that a reader of
+:data:`nsmlib.io.FILE_READERS` takes (by its suffix) or a shipped surrogate's name: the choices
+and the help are read from those registries each time the parser is built
+(:func:`build_parser`), so an entry added in Python is offered with no other edit.
+:func:`readme_tables` writes the README's tables of the three registries.
 
 Exit statuses: ``0`` the command ran (whatever the certificate: read ``status``), ``1`` the
 design constraints admit no design (``status: "infeasible"``), ``2`` bad input (one line on
@@ -424,22 +431,85 @@ def _bound_methods() -> list[str]:
     an entry added in Python is a choice of ``--bounds`` and ``bounds --method``."""
     from nsmlib.bounds import BOUND_METHODS
 
-    return list(BOUND_METHODS)
+    return BOUND_METHODS.names()
 
 
 def _solve_methods() -> list[str]:
     """The solve methods of the registry (:data:`nsmlib.methods.METHODS`), as it is now."""
     from nsmlib.methods import METHODS
 
-    return list(METHODS)
+    return METHODS.names()
+
+
+def _escape(text: str) -> str:
+    """A registry's words as an argparse help string (which %-formats it)."""
+    return text.replace("%", "%%")
+
+
+def _bounds_help(default: str) -> str:
+    from nsmlib.bounds import BOUND_METHODS
+
+    text = f"how the pre-activation bounds are computed (default {default}): {BOUND_METHODS.help()}"
+    return _escape(text)
+
+
+def _methods_help() -> str:
+    from nsmlib.methods import METHODS
+
+    return _escape(
+        "the solve method, overriding --solver (any name registered in nsmlib.methods.METHODS): "
+        f"{METHODS.help()}"
+    )
+
+
+def _model_help() -> str:
+    """``MODEL``'s help: the suffixes of :data:`nsmlib.io.FILE_READERS`, as it is now."""
+    from nsmlib.io import FILE_READERS
+
+    return _escape(f"a model file ({', '.join(FILE_READERS)}) or a shipped surrogate's name")
+
+
+def readme_tables() -> str:
+    """The README's tables of the bound methods, the solve methods and the readers, built from
+    their registries (:data:`nsmlib.bounds.BOUND_METHODS`, :data:`nsmlib.methods.METHODS`,
+    :data:`nsmlib.io.FILE_READERS`); ``tests/test_registries.py`` checks that the README holds
+    exactly this text.
+
+    Returns
+    -------
+    str
+        Markdown: a heading line and a table per registry, separated by blank lines.
+    """
+    from nsmlib.bounds import BOUND_METHODS
+    from nsmlib.io import FILE_READERS
+    from nsmlib.methods import METHODS
+
+    parts = [
+        (
+            "Bound methods (`nsmlib.bounds.BOUND_METHODS`; `invert --bounds`, `bounds --method`, "
+            "App 1's bound picker):",
+            BOUND_METHODS.markdown_table(),
+        ),
+        (
+            "Solve methods (`nsmlib.methods.METHODS`; `invert --method`, "
+            "`InverseProblem.solve(method=...)`):",
+            METHODS.markdown_table(),
+        ),
+        (
+            "Readers (`nsmlib.io.FILE_READERS`, by file suffix; `MODEL`, "
+            "`nsmlib.read_network`, App 1's upload):",
+            FILE_READERS.markdown_table(("suffix", "label", "what it reads")),
+        ),
+    ]
+    return "\n".join(f"{head}\n\n{table}" for head, table in parts)
 
 
 def _add_invert_options(p: argparse.ArgumentParser) -> None:
     """The options that ``invert`` and ``batch`` share (box, bounds, solver, constraints)."""
-    p.add_argument("model", help=".onnx or .pt file, or a shipped surrogate's name")
+    p.add_argument("model", help=_model_help())
     p.add_argument("--lower", default="0", help="number or comma list per input (default 0)")
     p.add_argument("--upper", default="1", help="number or comma list per input (default 1)")
-    p.add_argument("--bounds", default="auto", choices=_bound_methods())
+    p.add_argument("--bounds", default="auto", choices=_bound_methods(), help=_bounds_help("auto"))
     p.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--mip-gap", type=float, default=1e-4)
@@ -459,9 +529,7 @@ def _add_invert_options(p: argparse.ArgumentParser) -> None:
         "--method",
         default=None,
         choices=_solve_methods(),
-        help="as --solver, plus enumeration of every grid point, the decomposition of a "
-        "selection (--select D) subset by subset, and any method registered in "
-        "nsmlib.methods.METHODS (overrides --solver)",
+        help=_methods_help(),
     )
     p.add_argument(
         "--start",
@@ -505,8 +573,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     inv.set_defaults(func=_cmd_invert)
     bnd = sub.add_parser("bounds", help="pre-activation bounds and stable/unstable ReLUs")
-    bnd.add_argument("model", help=".onnx or .pt file, or a shipped surrogate's name")
-    bnd.add_argument("--method", default="lp", choices=_bound_methods())
+    bnd.add_argument("model", help=_model_help())
+    bnd.add_argument("--method", default="lp", choices=_bound_methods(), help=_bounds_help("lp"))
     bnd.add_argument("--lower", default="0")
     bnd.add_argument("--upper", default="1")
     bnd.add_argument("--select", type=int, default=None)
@@ -517,7 +585,7 @@ def build_parser() -> argparse.ArgumentParser:
     bnd.add_argument("--json", action="store_true")
     bnd.set_defaults(func=_cmd_bounds)
     rob = sub.add_parser("robustness", help="certified worst case under perturbation")
-    rob.add_argument("model", help=".onnx or .pt file, or a shipped surrogate's name")
+    rob.add_argument("model", help=_model_help())
     rob.add_argument("--design", required=True, help=".npy/.csv/.json file or comma list")
     rob.add_argument("--target", required=True, help=".npy/.csv/.json file or comma list")
     rob.add_argument("--eps", type=float, required=True, help="perturbation per coordinate")

@@ -2,7 +2,9 @@ r"""App 1's bound-method picker and its picture: stable and unstable ReLUs per l
 
 Every unstable ReLU (its pre-activation bounds :math:`\ell < 0 < u`) costs the MILP one binary
 and a big-M pair; a stable one costs none.  The picker chooses how the bounds are computed
-(:data:`BOUND_CHOICES`, :func:`nsmlib.bounds.compute_bounds`) and, for any choice but ``auto``,
+(:func:`nsmlib.bounds.compute_bounds`; its buttons are the entries of the registry
+:data:`nsmlib.bounds.BOUND_METHODS`, with their labels and descriptions as tooltips, so a method
+registered in Python is a button too) and, for any choice but ``auto``,
 solves the MILP on those bounds, so the binaries and the time follow them (``auto`` lets the
 portfolio pick, and the branch-and-bound brings its own node bounds).  After each solve the
 chart adds the counts per layer of the bounds the answer was found on (those the status line
@@ -20,29 +22,36 @@ import ipywidgets as w
 
 from nsmlib.apps._presets import sample_designs
 from nsmlib.apps._settings import _row
+from nsmlib.bounds import BOUND_METHODS
 
-#: bound methods offered: label -> method of :func:`nsmlib.bounds.compute_bounds`
-BOUND_CHOICES: dict[str, str] = {
-    "auto": "auto",
-    "interval": "ibp",
-    "LP": "lp",
-    "CROWN": "crown",
-    "MILP (Alg. 1)": "milp",
-}
-BOUND_TIPS = {
-    "auto": "CROWN, then LP tightening for at most 5 s (the default)",
-    "ibp": "interval bound propagation: instant, loose on deep nets",
-    "lp": "one LP per unstable neuron: tighter, seconds",
-    "crown": "backward linear relaxation: milliseconds, tighter than interval",
-    "milp": "the paper's Algorithm 1: one MILP per neuron (a quarter of the time limit)",
-}
+#: the method picked when the view is built
+DEFAULT_METHOD = "auto"
 #: designs sampled for the floor of the chart
 FLOOR_SAMPLES = 2000
 FLOOR_SEED = 7
 CHART_HEIGHT = 300
-#: wide enough for the longest label, "MILP (Alg. 1)", at the notebook's 13 px font
+#: the narrowest button: wide enough for "MILP (Alg. 1)" at the notebook's 13 px font; a
+#: longer registered label widens them all (:func:`button_width`)
 BUTTON_WIDTH = "120px"
 CHART_WIDTH = 1220
+
+
+def bound_options() -> list[tuple[str, str]]:
+    """The picker's ``(label, method)`` pairs: every entry of
+    :data:`nsmlib.bounds.BOUND_METHODS`, in its order, as the registry is now."""
+    return BOUND_METHODS.menu()
+
+
+def bound_tips() -> list[str]:
+    """The buttons' tooltips: each entry's one-line description, in the same order."""
+    return [e.description for e in BOUND_METHODS.entries()]
+
+
+def button_width(labels: list[str]) -> str:
+    """The button width that fits the longest of ``labels`` (8 px a character and 16 px of
+    padding), never narrower than :data:`BUTTON_WIDTH`."""
+    least = int(BUTTON_WIDTH.removesuffix("px"))
+    return f"{max([least, *(8 * len(label) + 16 for label in labels)])}px"
 
 
 class BoundsView:
@@ -57,12 +66,16 @@ class BoundsView:
     """
 
     def __init__(self) -> None:
+        options = bound_options()
         self.toggle = w.ToggleButtons(
-            options=list(BOUND_CHOICES.items()),
-            value="auto",
+            options=options,
+            value=DEFAULT_METHOD,
             description="bounds",
-            tooltips=[BOUND_TIPS[m] for m in BOUND_CHOICES.values()],
-            style={"button_width": BUTTON_WIDTH, "description_width": "50px"},
+            tooltips=bound_tips(),
+            style={
+                "button_width": button_width([label for label, _ in options]),
+                "description_width": "50px",
+            },
         )
         self.toggle.add_class("nsm-bounds-method")
         self.tried: dict[str, Any] = {}
@@ -80,11 +93,26 @@ class BoundsView:
 
     @method.setter
     def method(self, value: str) -> None:
-        if value not in BOUND_CHOICES.values():
-            raise ValueError(
-                f"unknown bound method {value!r}; one of {list(BOUND_CHOICES.values())}"
-            )
+        if value not in BOUND_METHODS:
+            raise ValueError(f"unknown bound method {value!r}; one of {', '.join(BOUND_METHODS)}")
+        if value not in {m for _, m in self.toggle.options}:
+            self.refresh()  # registered since the view was built
         self.toggle.value = value
+
+    def refresh(self) -> None:
+        """Rebuild the buttons from :data:`nsmlib.bounds.BOUND_METHODS` as it is now (a method
+        registered or removed since the view was built), keeping the method picked if it is
+        still registered (else :data:`DEFAULT_METHOD`)."""
+        options = bound_options()
+        if list(self.toggle.options) == options:
+            return
+        picked = self.toggle.value
+        names = [m for _, m in options]
+        with self.toggle.hold_trait_notifications():
+            self.toggle.options = options
+            self.toggle.tooltips = bound_tips()
+            self.toggle.style.button_width = button_width([label for label, _ in options])
+            self.toggle.value = picked if picked in names else DEFAULT_METHOD
 
     def reset(self, surrogate: Any) -> None:
         """A new surrogate: forget the methods tried, hide the chart."""

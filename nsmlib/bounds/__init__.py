@@ -1,22 +1,28 @@
-"""Bound methods, in a registry: :data:`BOUND_METHODS` maps a name to a function
-``(network, lower, upper, **options) -> NetworkBounds``.
+"""Bound methods, in a registry: :data:`BOUND_METHODS` (a :class:`nsmlib.registry.Registry`)
+maps a name to a function ``(network, lower, upper, **options) -> NetworkBounds``, with a menu
+label and a one-line description that the command line, the apps and the README show.
 
-``ibp``
-    interval bound propagation (:mod:`nsmlib.bounds.interval`), microseconds.
-``crown``
-    backward linear relaxation (CROWN) intersected with interval bounds
-    (:mod:`nsmlib.bounds.crown`), milliseconds, much tighter than ``ibp`` on deep nets.
-``lp``
-    LP tightening of every unstable neuron (:mod:`nsmlib.bounds.lp`).
 ``auto`` (the default)
     CROWN, then LP tightening from there under a time budget (default 5 s): on the paper's
     photonic nets it removes dozens of unstable neurons in under a second; on deep
     unregularised nets it would cost minutes for almost nothing, so the budget stops it and the
     rest keep CROWN's bounds (on the metasurface net's small robustness boxes, 81 unstable
     neurons instead of interval bounds' 5,586).
+``ibp``
+    interval bound propagation (:mod:`nsmlib.bounds.interval`), microseconds.
+``crown``
+    backward linear relaxation (CROWN) intersected with interval bounds, in numpy float64
+    (:mod:`nsmlib.bounds.crown`, no torch), milliseconds, much tighter than ``ibp`` on deep
+    nets.
+``lp``
+    LP tightening of every unstable neuron (:mod:`nsmlib.bounds.lp`).
 ``milp``
     the paper's Algorithm 1 (:mod:`nsmlib.bounds.milp`): interval, then LP, then one MILP per
     neuron still unstable, with the design constraints, keeping the dual bound.
+
+A method added in Python (``BOUND_METHODS.add(name, fn, label, description)``, or
+``@BOUND_METHODS.register(...)``) is a choice of ``nsmlib invert --bounds``, ``nsmlib bounds
+--method`` and App 1's bound picker with no other edit.
 
 The costly methods (``lp``, ``milp``) are cached on disk (:mod:`nsmlib.bounds.cache`), keyed by
 the network's weights, the box, the design constraints and the options: tightening is a one-time
@@ -30,12 +36,14 @@ from nsmlib.bounds.interval import interval_bounds
 from nsmlib.bounds.lp import lp_bounds
 from nsmlib.bounds.milp import milp_bounds
 from nsmlib.errors import InputError
+from nsmlib.registry import Registry
 
 AUTO_BUDGET = 5.0
 
 
 def crown_bounds(network, lower, upper, **kw) -> NetworkBounds:
-    """CROWN bounds (:func:`nsmlib.bounds.crown.crown_bounds`); torch is imported on first use."""
+    """CROWN bounds (:func:`nsmlib.bounds.crown.crown_bounds`, numpy float64); its module is
+    imported on first use."""
     from nsmlib.bounds import crown
 
     return crown.crown_bounds(network, lower, upper, **kw)
@@ -66,13 +74,35 @@ def auto_bounds(network, lower, upper, time_budget: float | None = None, **kw) -
     return b
 
 
-BOUND_METHODS = {
-    "ibp": interval_bounds,
-    "crown": crown_bounds,
-    "lp": lp_bounds,
-    "auto": auto_bounds,
-    "milp": milp_bounds,
-}
+BOUND_METHODS = Registry("bound method")
+"""The bound methods: name -> ``(network, lower, upper, **options) -> NetworkBounds``, each
+with a menu label and a one-line description."""
+BOUND_METHODS.add(
+    "auto",
+    auto_bounds,
+    "auto",
+    f"CROWN, then LP tightening for at most {AUTO_BUDGET:g} s (the default)",
+)
+BOUND_METHODS.add(
+    "ibp", interval_bounds, "interval", "interval bound propagation: instant, loose on deep nets"
+)
+BOUND_METHODS.add(
+    "crown",
+    crown_bounds,
+    "CROWN",
+    "backward linear relaxation (CROWN), intersected with interval bounds: milliseconds, "
+    "tighter than interval",
+)
+BOUND_METHODS.add(
+    "lp", lp_bounds, "LP", "one LP per unstable neuron, layer by layer: tighter, seconds"
+)
+BOUND_METHODS.add(
+    "milp",
+    milp_bounds,
+    "MILP (Alg. 1)",
+    "the paper's Algorithm 1: interval, LP, then one MILP per neuron still unstable, with the "
+    "design constraints, keeping the dual bound",
+)
 CACHED = ("lp", "milp")
 
 
@@ -92,7 +122,9 @@ def compute_bounds(
     """
     fn = BOUND_METHODS.get(method)
     if fn is None:
-        raise InputError(f"unknown bound method {method!r}; choose one of {sorted(BOUND_METHODS)}")
+        raise InputError(
+            f"unknown bound method {method!r}; choose one of {', '.join(BOUND_METHODS)}"
+        )
     if cache and method in CACHED and options.get("start") is None:
         from nsmlib.bounds.cache import cached
 

@@ -15,13 +15,27 @@ from nsmlib.io.onnx_graph import read_onnx
 from nsmlib.io.state_dict import read_state_dict
 from nsmlib.io.torch_module import read_torch_module
 from nsmlib.network import NetworkDefinition
+from nsmlib.registry import Registry
 
-FILE_READERS = {
-    ".onnx": read_onnx,
-    ".pt": read_state_dict,
-    ".pth": read_state_dict,
-    ".ckpt": read_state_dict,
-}
+FILE_READERS = Registry("reader")
+"""The model-file readers: suffix (lower case, with its dot) -> ``reader(path, name=...)``,
+each with a label and a one-line description; :func:`read_network` picks one by a path's
+suffix, and the command line's help and App 1's upload accept-list are built from it."""
+FILE_READERS.add(
+    ".onnx",
+    read_onnx,
+    "ONNX",
+    "an ONNX graph, parsed as protocol buffers (external data refused)",
+)
+for _suffix in (".pt", ".pth", ".ckpt"):
+    FILE_READERS.add(
+        _suffix,
+        read_state_dict,
+        f"state dict ({_suffix})",
+        "a torch state dict of Linear layers, read with torch.load(weights_only=True): tensors "
+        "only, no pickled code",
+    )
+del _suffix
 
 
 def read_network(
