@@ -95,26 +95,10 @@ def lp_bounds(
         A :class:`threading.Event`: once set (Ctrl-C, a caller's stop), tightening stops as
         when the budget is spent.
     """
-    from nsmlib.formulation.matrix import build_milp, layer_expression
-
     t0 = time.perf_counter()
-
-    def spent() -> bool:
-        if stop is not None and stop.is_set():
-            return True
-        return time_budget is not None and time.perf_counter() - t0 > time_budget
-
-    def left() -> float | None:
-        return None if time_budget is None else time_budget - (time.perf_counter() - t0)
-
+    clock = _Clock(t0, time_budget, stop)
     lo_in, up_in = check_box(network, lower, upper)
-    b = interval_bounds(network, lo_in, up_in)
-    lows = [x.copy() for x in b.lower]
-    ups = [x.copy() for x in b.upper]
-    if start is not None:
-        for l in range(len(lows)):
-            lows[l] = np.maximum(lows[l], start.lower[l])
-            ups[l] = np.maximum(np.minimum(ups[l], start.upper[l]), lows[l])
+    lows, ups = _start_bounds(network, lo_in, up_in, start)
     tightened = 0
     lps = 0
     complete = True
@@ -130,40 +114,17 @@ def lp_bounds(
         uns = np.arange(lows[l].size) if last else np.flatnonzero((lows[l] < 0) & (ups[l] > 0))
         if uns.size == 0:
             continue
-        if spent():
+        if clock.spent():
             complete = False
             break
-        current = NetworkBounds(lows, ups, lo_in, up_in)
-        milp = build_milp(network, current, upto_layer=l, relax=True)
-        M, m = layer_expression(network, milp, l)
-        h = _lp_solver(milp)
-        prev = np.zeros(0, dtype=np.int64)
-        for j in uns:
-            if spent():
-                complete = False
-                break
-            row = M.getrow(j)
-            idx = row.indices
-            # reset the previous objective's columns, set this neuron's
-            all_idx = np.union1d(prev, idx)
-            cost = np.zeros(all_idx.size)
-            pos = np.searchsorted(all_idx, idx)
-            cost[pos] = row.data
-            v_min = _optimum(h, cost, all_idx, left())
-            v_max = _optimum(h, -cost, all_idx, left())
-            lps += 2
-            prev = idx
-            if v_min is not None:
-                lo_new = v_min + m[j]
-                lows[l][j] = max(lows[l][j], lo_new - SAFETY * (1.0 + abs(lo_new)))
-            if v_max is not None:
-                up_new = -v_max + m[j]
-                ups[l][j] = min(ups[l][j], up_new + SAFETY * (1.0 + abs(up_new)))
-            if lows[l][j] >= 0 or ups[l][j] <= 0:
-                tightened += 1
+        n_lps, n_tightened, complete = _tighten_layer(
+            network, lows, ups, lo_in, up_in, l, uns, clock
+        )
+        lps += n_lps
+        tightened += n_tightened
         if not complete:
             break
-    if complete and spent():
+    if complete and clock.spent():
         complete = False  # an LP may have been cut short by the budget: not to be cached
     # propagate intervals through whatever was not tightened, and to the output
     for l in range(1, len(network.layers)):
@@ -177,3 +138,84 @@ def lp_bounds(
         seconds=time.perf_counter() - t0,
         info={"lps": lps, "stabilised": tightened, "complete": complete},
     )
+
+
+class _Clock:
+    """The budget of a tightening that started at ``t0``: :meth:`spent` once ``time_budget``
+    seconds have passed or ``stop`` is set, :meth:`left` the seconds that remain."""
+
+    def __init__(self, t0: float, time_budget: float | None, stop) -> None:
+        self.t0 = t0
+        self.time_budget = time_budget
+        self.stop = stop
+
+    def spent(self) -> bool:
+        if self.stop is not None and self.stop.is_set():
+            return True
+        return self.time_budget is not None and time.perf_counter() - self.t0 > self.time_budget
+
+    def left(self) -> float | None:
+        if self.time_budget is None:
+            return None
+        return self.time_budget - (time.perf_counter() - self.t0)
+
+
+def _start_bounds(
+    network, lo_in: np.ndarray, up_in: np.ndarray, start: NetworkBounds | None
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Interval bounds of the box, intersected with ``start``'s where given (copies, to be
+    tightened in place)."""
+    b = interval_bounds(network, lo_in, up_in)
+    lows = [x.copy() for x in b.lower]
+    ups = [x.copy() for x in b.upper]
+    if start is not None:
+        for l in range(len(lows)):
+            lows[l] = np.maximum(lows[l], start.lower[l])
+            ups[l] = np.maximum(np.minimum(ups[l], start.upper[l]), lows[l])
+    return lows, ups
+
+
+def _tighten_layer(
+    network,
+    lows: list[np.ndarray],
+    ups: list[np.ndarray],
+    lo_in: np.ndarray,
+    up_in: np.ndarray,
+    l: int,
+    uns: np.ndarray,
+    clock: _Clock,
+) -> tuple[int, int, bool]:
+    """Tighten the neurons ``uns`` of layer ``l`` in place, by a min and a max LP each over the
+    relaxation of the layers before it: ``(LPs solved, neurons stabilised, complete)``, with
+    ``complete`` false when the budget ran out before the last neuron."""
+    from nsmlib.formulation.matrix import build_milp, layer_expression
+
+    current = NetworkBounds(lows, ups, lo_in, up_in)
+    milp = build_milp(network, current, upto_layer=l, relax=True)
+    M, m = layer_expression(network, milp, l)
+    h = _lp_solver(milp)
+    prev = np.zeros(0, dtype=np.int64)
+    lps = tightened = 0
+    for j in uns:
+        if clock.spent():
+            return lps, tightened, False
+        row = M.getrow(j)
+        idx = row.indices
+        # reset the previous objective's columns, set this neuron's
+        all_idx = np.union1d(prev, idx)
+        cost = np.zeros(all_idx.size)
+        pos = np.searchsorted(all_idx, idx)
+        cost[pos] = row.data
+        v_min = _optimum(h, cost, all_idx, clock.left())
+        v_max = _optimum(h, -cost, all_idx, clock.left())
+        lps += 2
+        prev = idx
+        if v_min is not None:
+            lo_new = v_min + m[j]
+            lows[l][j] = max(lows[l][j], lo_new - SAFETY * (1.0 + abs(lo_new)))
+        if v_max is not None:
+            up_new = -v_max + m[j]
+            ups[l][j] = min(ups[l][j], up_new + SAFETY * (1.0 + abs(up_new)))
+        if lows[l][j] >= 0 or ups[l][j] <= 0:
+            tightened += 1
+    return lps, tightened, True
