@@ -1,9 +1,10 @@
 r"""One best-first branch-and-bound search over input boxes, for one target.
 
-:class:`Search` keeps a heap of open boxes keyed by their lower bound, takes up to ``batch`` of
-the lowest, splits each in two along one input and bounds all children in one batched pass of
-:mod:`nsmlib.bounds.crown`; it stops when the incumbent :math:`f^*` and the least open bound
-:math:`\beta` satisfy :math:`f^* - \beta \le \max(\epsilon_{abs}, \epsilon_{rel} |f^*|)`.
+:class:`Search` runs on :class:`nsmlib.bab.core.BranchAndBound`, which keeps the open boxes
+by their lower bound; each round takes up to ``batch`` of the lowest, splits each in two along
+one input and bounds all children in one batched pass of :mod:`nsmlib.bounds.crown`; it stops
+when the incumbent :math:`f^*` and the least open bound :math:`\beta` satisfy
+:math:`f^* - \beta \le \max(\epsilon_{abs}, \epsilon_{rel} |f^*|)`.
 
 Linear design rows (a fixed total, :math:`A_{ub} x \le b_{ub}`, :math:`A_{eq} x = b_{eq}`;
 :mod:`nsmlib.design.rows`) enter in four places: every new box is narrowed by propagation and
@@ -15,15 +16,16 @@ a stable piece, and the polishing of incumbents, carry the rows.
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import time
 
 import numpy as np
 
+from nsmlib.bab import core as _core
 from nsmlib.bab.objective import objective_bound
 from nsmlib.bab.tree import Node, Tree
 from nsmlib.bounds.crown import ArrayNet, ArrayRows, layer_bounds
+from nsmlib.design.snap import snap_boxes
 from nsmlib.heuristics.lattice import lattice_descent
 from nsmlib.heuristics.polish import polish, solve_piece
 
@@ -55,8 +57,11 @@ r"""What a node may split: ``input`` (a box in two), ``relu`` (an unstable neuro
 :data:`RELU_SPLIT_INPUTS` free continuous inputs)."""
 
 
-class Search:
-    """State of the search for one target.
+class Search(_core.Search):
+    """The inversion's own part of :class:`~nsmlib.bab.core.BranchAndBound` for one target
+    (the core, :attr:`core`, keeps the open boxes, the incumbent, the tolerance and the stop
+    rule): a node is ``(node, info)``, a :class:`~nsmlib.bab.tree.Node` and what its parent
+    passes on (``None`` at the root).
 
     Parameters
     ----------
@@ -123,52 +128,52 @@ class Search:
         self.sizes = [w.shape[0] for w in net.W[:-1]]
         self.rows = rows if rows is not None and rows.m else None
         self.trows = ArrayRows.of(self.rows)
-        self.heap: list[tuple[float, int, int]] = []
-        self.open: dict[int, tuple[Node, dict]] = {}
-        self.closed_min = np.inf
-        self.incumbent = np.inf
-        self.x: np.ndarray | None = None
-        self.nodes = 0
+        self.core = _core.BranchAndBound(
+            self, tol=_core.Tolerance(mip_gap, abs_gap), batch=batch, floor=0.0
+        )
         self.started = False
         self.root_unstable: list[int] | None = None
         self.polish_until = np.inf
         """No polishing LP of an incumbent starts after this :func:`time.perf_counter` time
         (the search's own deadline, set by :func:`~nsmlib.bab.solver.branch_and_bound`)."""
+        self.deadline = np.inf
+        """No exact LP of a stable piece starts after this :func:`time.perf_counter` time
+        (none at the root; the target's share of the time limit after it)."""
         self._ids = itertools.count()
-        self._tick = itertools.count()
 
-    # -- helpers ---------------------------------------------------------------------------
+    # -- the core's state ------------------------------------------------------------------
+    @property
+    def incumbent(self) -> float:
+        return self.core.incumbent.value
+
+    @property
+    def x(self) -> np.ndarray | None:
+        return self.core.incumbent.x
+
+    @property
+    def nodes(self) -> int:
+        return self.core.nodes
+
     def tol(self) -> float:
-        return max(self.abs_gap, self.mip_gap * abs(self.incumbent))
+        return self.core.tau()
 
-    def bound(self) -> float:
+    def lower_bound(self) -> float:
         """Certified lower bound: least bound over open and closed leaves, and the incumbent
         (0 before :meth:`start`: a target the time limit left unsearched)."""
-        if not self.started:
-            return 0.0
-        b = min(self.closed_min, self.incumbent)
-        if self.heap:
-            b = min(b, self.heap[0][0])
-        return max(float(b), 0.0)
+        return self.core.bound() if self.started else 0.0
 
     def certified(self) -> bool:
         """Gap within tolerance, or nothing left open (every leaf closed by bound or exactly)."""
-        if not np.isfinite(self.incumbent) or not self.started:
-            return False
-        return not self.heap or self.incumbent - self.bound() <= self.tol()
+        return self.started and self.core.certified()
 
     def snap(self, X: np.ndarray, lo: np.ndarray, up: np.ndarray) -> np.ndarray:
-        """Round gridded inputs to the grid and clip into the boxes (rows of ``lo``/``up``);
-        with linear rows, project onto them too (:meth:`LinearRows.project`)."""
+        """Round gridded inputs to the grid and clip into the boxes (rows of ``lo``/``up``,
+        :func:`~nsmlib.design.snap.snap_boxes`); with linear rows, project onto them too
+        (:meth:`LinearRows.project`)."""
         if self.rows is not None:
             lo, up = np.broadcast_to(lo, X.shape), np.broadcast_to(up, X.shape)
             return self.rows.project(X, lo, up, self.origin, self.steps)
-        X = np.clip(X, lo, up)
-        if self.grid.any():
-            g = self.grid
-            k = np.round((X[:, g] - self.origin[g]) / self.steps[g])
-            X[:, g] = np.clip(self.origin[g] + k * self.steps[g], lo[:, g], up[:, g])
-        return X
+        return snap_boxes(X, lo, up, self.origin, self.steps)
 
     def free(self, lo: np.ndarray, up: np.ndarray) -> np.ndarray:
         """Inputs that may still be split, ``(B, n)``."""
@@ -201,12 +206,11 @@ class Search:
         node = Node(next(self._ids), parent, depth, lo, up, target=self.target_index)
         if self.tree is not None:
             self.tree.add(node)
-        self.nodes += 1
         return node
 
     def close(self, node: Node, status: str) -> None:
         node.status = status
-        self.closed_min = min(self.closed_min, node.bound)
+        self.core.close(node.bound)
 
     def seconds(self) -> float:
         return time.perf_counter() - self.t0
@@ -216,7 +220,7 @@ class Search:
         """Take ``x`` as incumbent if it improves, after steepest descent on the grid
         (:func:`~nsmlib.heuristics.lattice.lattice_descent`) and polishing on its linear
         pieces."""
-        if not value < self.incumbent - 1e-12:
+        if not self.core.incumbent.improves(value, 1e-12):
             return False
         if do_polish and (self.grid & (self.upper > self.lower)).any():
             x, value = lattice_descent(
@@ -232,7 +236,7 @@ class Search:
                 vp = float(self.objective(xp[None])[0])
                 if vp < value:
                     x, value = xp, vp
-        self.x, self.incumbent = np.asarray(x, dtype=np.float64).copy(), float(value)
+        self.core.incumbent.take(np.asarray(x, dtype=np.float64).copy(), float(value))
         return True
 
     # -- the search -------------------------------------------------------------------------
@@ -258,24 +262,16 @@ class Search:
         root = self.new_node(-1, 0, lo[0].copy(), up[0].copy())
         if not ok[0]:
             root.bound = np.inf
-            root.status = "infeasible"
-            return
-        self.evaluate([root], [None])
+        self.core.bound_nodes([(root, None, bool(ok[0]))])
 
-    def step(self, deadline: float) -> None:
-        """Pop up to ``batch`` open boxes, split them and bound the children."""
-        parents: list[tuple[Node, dict]] = []
-        while self.heap and len(parents) < self.batch:
-            b, _, nid = heapq.heappop(self.heap)
-            node, data = self.open.pop(nid)
-            if b >= self.incumbent - self.tol():
-                self.close(node, "pruned")
-                continue
-            parents.append((node, data))
-        if not parents:
-            return
+    def pruned(self, core, item, bound: float) -> None:
+        item[0].status = "pruned"
+
+    def branch(self, core, parents: list) -> list:
+        """Split each popped ``(node, data)`` in two (an input, or a ReLU's two phases) and
+        narrow the children by the rows: ``(child, info, feasible)`` triples."""
         boxes, owners, extra = [], [], []
-        for node, data in parents:
+        for _, (node, data) in parents:
             relu = self.relu_choice(node, data)
             if relu is not None:  # the same box twice, with z_i <= 0 and z_i >= 0
                 k, i = relu
@@ -287,7 +283,7 @@ class Search:
                     phase[k][i] = sign
                     extra.append({"phase": phase})
                 continue
-            dim, left_up, right_lo = self.branch(node, data)
+            dim, left_up, right_lo = self._split(node, data)
             node.status, node.split_dim, node.split_value = "branched", dim, left_up
             lu = node.upper.copy()
             lu[dim] = left_up
@@ -297,16 +293,26 @@ class Search:
             owners += [(node, data), (node, data)]
             extra += [{}, {}]
         lo, up, ok = self.tighten(np.stack([b[0] for b in boxes]), np.stack([b[1] for b in boxes]))
-        kids, infos = [], []
+        kids = []
         for i, (node, data) in enumerate(owners):
             kid = self.new_node(node.id, node.depth + 1, lo[i], up[i])
             if not ok[i]:
-                kid.bound, kid.status, kid.seconds = np.inf, "infeasible", self.seconds()
+                kid.bound, kid.seconds = np.inf, self.seconds()
+                kids.append((kid, None, False))
                 continue
-            kids.append(kid)
-            infos.append(data | {"parent_bound": node.bound} | extra[i])
-        if kids:
-            self.evaluate(kids, infos, deadline)
+            kids.append((kid, data | {"parent_bound": node.bound} | extra[i], True))
+        return kids
+
+    def bound(self, core, nodes: list) -> None:
+        """The node-bound hook (:meth:`nsmlib.bab.core.Search.bound`): the ``(node, info,
+        feasible)`` triples the rows left feasible are evaluated, the others closed
+        ``infeasible``."""
+        for node, _, ok in nodes:
+            if not ok:
+                node.status = "infeasible"
+        live = [(n, info) for n, info, ok in nodes if ok]
+        if live:
+            self.evaluate([n for n, _ in live], [info for _, info in live], self.deadline)
 
     def relu_choice(self, node: Node, data: dict) -> tuple[int, int] | None:
         r"""The unstable neuron to split, or ``None`` to split an input.
@@ -334,7 +340,7 @@ class Search:
                 best, choice = float(score[i]), (k, i)
         return choice
 
-    def branch(self, node: Node, data: dict) -> tuple[int, float, float]:
+    def _split(self, node: Node, data: dict) -> tuple[int, float, float]:
         r"""Split dimension by :math:`|\lambda_i| (u_i - l_i)` (widest relative width if all 0)."""
         lo, up = node.lower, node.upper
         free = self.free(lo[None], up[None])[0]
@@ -453,7 +459,7 @@ class Search:
             if lb.empty is not None and lb.empty[i]:  # its ReLU phases hold nowhere in the box
                 node.bound, node.status = np.inf, "infeasible"
                 continue
-            if node.bound >= self.incumbent - self.tol():
+            if self.core.prunable(node.bound):
                 self.close(node, "pruned")
                 continue
             data = {
@@ -485,7 +491,7 @@ class Search:
                         self.close(node, "piece")
                         continue
                     data["grid_only"] = True
-                    if node.bound >= self.incumbent - self.tol():
+                    if self.core.prunable(node.bound):
                         self.close(node, "pruned")
                         continue
             self.push(node, data)
@@ -498,11 +504,10 @@ class Search:
 
     def push(self, node: Node, data: dict) -> None:
         node.status = "open"
-        self.open[node.id] = (node, data)
-        heapq.heappush(self.heap, (node.bound, next(self._tick), node.id))
+        self.core.push(node.bound, (node, data))
 
     def open_nodes(self) -> list[Node]:
-        return [n for n, _ in self.open.values()]
+        return [n for n, _ in self.core.frontier.items()]
 
 
 def seed_incumbents(searches: list[Search], starts: list[list[np.ndarray]], seed: int) -> None:
