@@ -41,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -446,6 +447,32 @@ def _escape(text: str) -> str:
     return text.replace("%", "%%")
 
 
+class _Choices:
+    """An option's ``choices`` read from a registry each time argparse looks at them (checking a
+    value, writing the help), not when the parser is built: a registry that is slow to import
+    costs nothing to a command that does not use it."""
+
+    def __init__(self, read: Callable[[], Iterable[str]]) -> None:
+        self._read = read
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(list(self._read()))
+
+    def __contains__(self, value: object) -> bool:
+        return value in list(self._read())
+
+    def __len__(self) -> int:
+        return len(list(self._read()))
+
+
+def _worst_methods() -> list[str]:
+    """The worst-case methods (:data:`nsmlib.robustness.METHODS`: the solve methods of
+    :data:`nsmlib.methods.METHODS` that answer worst cases), as they are now."""
+    from nsmlib import robustness
+
+    return list(robustness.METHODS)
+
+
 def _bounds_help(default: str) -> str:
     from nsmlib.bounds import BOUND_METHODS
 
@@ -598,9 +625,11 @@ def build_parser() -> argparse.ArgumentParser:
     rob.add_argument("--threads", type=int, default=None)
     rob.add_argument(
         "--method",
-        choices=("auto", "bab", "milp"),  # nsmlib.robustness.METHODS (not imported to parse)
+        choices=_Choices(_worst_methods),  # read when used: robustness is not imported to parse
+        metavar="METHOD",  # argparse would read the choices to check a metavar made of them
         default="auto",
-        help="bab: input-splitting branch-and-bound; milp: HiGHS; auto: the rule of "
+        help="the worst-case method, one of %(choices)s (nsmlib.robustness.METHODS; default "
+        "auto): bab: input-splitting branch-and-bound; milp: HiGHS; auto: the rule of "
         "nsmlib.robustness (bab first for at most 8 free inputs, then the MILP)",
     )
     rob.add_argument("--json", action="store_true")

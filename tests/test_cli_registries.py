@@ -86,3 +86,16 @@ def test_the_worst_case_offers_what_worst_case_takes() -> None:
     from nsmlib import robustness
 
     assert _choices(cli.build_parser(), "robustness", "--method") == list(robustness.METHODS)
+
+
+def test_the_worst_case_choices_are_read_when_used_not_when_the_parser_is_built() -> None:
+    code = (
+        "import sys; from nsmlib import cli; p = cli.build_parser(); "
+        "print('nsmlib.robustness' in sys.modules); "
+        "sub = next(a for a in p._actions if a.dest == 'command'); "
+        "act = next(a for a in sub.choices['robustness']._actions if a.dest == 'method'); "
+        "print(list(act.choices) == list(__import__('nsmlib.robustness').robustness.METHODS))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "True"]

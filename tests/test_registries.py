@@ -215,6 +215,13 @@ def test_an_added_reader_reads_and_is_offered_by_the_help_and_the_upload(tmp_pat
     assert ".weights" not in _help("invert", capsys)
 
 
+def test_the_worst_case_app_offers_the_worst_case_methods_by_their_labels() -> None:
+    from nsmlib import robustness
+    from nsmlib.apps.robust import METHODS as MENU
+
+    assert MENU == {m: METHODS.label(m) for m in robustness.METHODS}
+
+
 # ------------------------------------------------------------------------------------------
 # the Registry itself
 # ------------------------------------------------------------------------------------------
