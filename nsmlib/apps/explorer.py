@@ -17,8 +17,8 @@ best value, status, split and its stable and unstable ReLUs.  For two inputs the
 draws the partition at the current step over the objective, the selected box highlighted; for
 more inputs it draws the selected box per input, scaled to the design box.
 
-While the search runs, the tree grows live (drawn from the problem's
-:attr:`~nsmlib.problem.InverseProblem.live_tree`, which the search fills); stepping and
+While the search runs, the tree grows live (drawn from the tree that the search hands to the
+progress stream, :class:`~nsmlib.methods.options.TreeEvent`, and fills); stepping and
 clicking work once it ends.
 
 The notebook ``apps/04-branching-explorer.ipynb`` only creates and displays
@@ -40,17 +40,17 @@ import numpy as np
 import traitlets
 
 from nsmlib import surrogates
-from nsmlib.apps._export import ExportBar, result_context
-from nsmlib.apps._figure import AppBox
-from nsmlib.apps._limits import clamp_threads, clamp_time
-from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
-from nsmlib.apps._presets import NOISE as NOISE
-from nsmlib.apps._presets import SurrogatePicker
-from nsmlib.apps._runner import REDRAW_S as REDRAW_S  # public here too
-from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html
-from nsmlib.apps._search_view import SearchView, info_html, step_html
-from nsmlib.apps._settings import Part, _row
-from nsmlib.apps._typed import TypedEntry
+from nsmlib.apps.figure import AppBox
+from nsmlib.apps.limits import clamp_threads, clamp_time
+from nsmlib.apps.presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
+from nsmlib.apps.presets import NOISE as NOISE
+from nsmlib.apps.runner import REDRAW_S as REDRAW_S  # public here too
+from nsmlib.apps.runner import done_html, live_html
+from nsmlib.apps.search_view import SearchView, info_html, step_html
+from nsmlib.apps.settings import Part, row_layout
+from nsmlib.apps.shell import AppShell
+from nsmlib.apps.typed import TypedEntry
+from nsmlib.methods.options import live_tree
 from nsmlib.plots import bab as bp
 from nsmlib.problem import BAB_MAX_INPUTS, InverseProblem
 from nsmlib.result import InversionResult, TracePoint
@@ -84,7 +84,7 @@ def explorable() -> list[str]:
     return list(_EXPLORABLE)
 
 
-class BranchingExplorerApp(traitlets.HasTraits):
+class BranchingExplorerApp(AppShell):
     """Run the branch-and-bound and step through its tree; the widget is :attr:`widget`.
 
     Parameters
@@ -118,18 +118,15 @@ class BranchingExplorerApp(traitlets.HasTraits):
         The last finished (or stopped) search, its tree in ``result.tree``.
     tree : nsmlib.bab.tree.Tree or None
         The tree shown.
-    runner, picker, controls, view
-        The app's parts (:class:`~nsmlib.apps._runner.BackgroundRun`,
-        :class:`~nsmlib.apps._presets.SurrogatePicker`,
-        :class:`~nsmlib.apps._runner.RunControls`,
-        :class:`~nsmlib.apps._search_view.SearchView`).
+    runner, picker, controls, export
+        The shell's parts (see :class:`~nsmlib.apps.shell.AppShell`).
+    view
+        The app's own part, a :class:`~nsmlib.apps.search_view.SearchView`.
     """
 
-    running = traitlets.Bool(False)
-    state = traitlets.Unicode("idle")
     step = traitlets.Int(0)
     selected = traitlets.Int(-1)
-    result = traitlets.Any(None, allow_none=True)
+    idle_text = IDLE
 
     def __init__(
         self,
@@ -140,53 +137,37 @@ class BranchingExplorerApp(traitlets.HasTraits):
         threads: int = 1,
         mip_gap: float = 1e-4,
     ) -> None:
-        super().__init__()
-        names = explorable()
-        if not names:
-            raise RuntimeError("no shipped surrogate the branch-and-bound can search")
-        if surrogate is None:
-            surrogate = "demo-peaks-2" if "demo-peaks-2" in names else names[0]
-        if surrogate not in names:
-            raise ValueError(f"surrogate {surrogate!r} is not explorable; choose one of {names}")
+        super().__init__(
+            surrogate,
+            explorable(),
+            ("gray", "reachable", "unreachable"),
+            f"gray-{GRAY_LEVELS[1]:g}",
+            time_limit=time_limit,
+            run_label="Run",
+            runner_name="nsm-explorer",
+            preset=preset,
+            seed=seed,
+            preferred=("demo-peaks-2",),
+            what="explorable surrogate",
+            fallback="unreachable",
+            noun="search",
+            stop_tip="stop the search; the best design and the tree so far are kept",
+        )
         self.threads, self.mip_gap = int(threads), float(mip_gap)
-        self._defaults = {"surrogate": surrogate, "time_limit": float(time_limit)}
-        self._defaults.update(preset=preset, seed=int(seed))
-        self.error: BaseException | None = None
         self.tree: Any = None
-        self._target = np.zeros(0)
         self._pos: dict[int, tuple[float, int]] = {}
         self._steps: list[int] = []
         self._shown_ids: list[int] = []
         self._grid: Any = None
         self._live_problem: InverseProblem | None = None
         self._limit = float(time_limit)
-        self.runner = BackgroundRun(
-            self._draw_live, self._finish, self._render_status, name="nsm-explorer", noun="search"
-        )
-        traitlets.dlink((self.runner, "running"), (self, "running"))
-        self.picker = p = SurrogatePicker(
-            names,
-            ("gray", "reachable", "unreachable"),
-            default=f"gray-{GRAY_LEVELS[1]:g}",
-            fallback="unreachable",
-            seed=seed,
-            on_target=self._on_target,
-            on_error=self._render_status,
-            guard=self.runner.require_idle,
-        )
-        stop_tip = "stop the search; the best design and the tree so far are kept"
-        self.controls = c = RunControls(
-            self.runner, "Run", self.run, self.reset, time_limit, stop_tip
-        )
-        c.lock(*p.controls, c.reset_button)
+        c = self.controls
+        c.lock(c.reset_button)
         self._build_step_controls()
         self.view = SearchView(self._on_node_click)
         self.info = w.HTML(layout=w.Layout(margin="0 0 0 8px", min_height="60px"))
         self.info.add_class("nsm-info")
-        self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
-        self.description = p.description
         self.run_button, self.stop_button, self.reset_button = c.buttons
-        self.time_limit_slider, self.status = c.time_limit_slider, c.status
         steps = [
             self.play,
             self.prev_button,
@@ -195,13 +176,12 @@ class BranchingExplorerApp(traitlets.HasTraits):
             self.next_button,
             self.node_box,
         ]
-        self.export = ExportBar(self._export_context)
         self.widget = AppBox(
             [
-                *p.rows(hint=False),
+                *self.picker.rows(hint=False),
                 c.row(),
                 c.status,
-                w.HBox([*steps, self.step_label, self.step_entry.message], layout=_row()),
+                w.HBox([*steps, self.step_label, self.step_entry.message], layout=row_layout()),
                 self.view.watch.box,
                 self.info,
                 self.export.row,
@@ -209,7 +189,7 @@ class BranchingExplorerApp(traitlets.HasTraits):
             self.view.watch,
             "nsm-explorer-app",
         )
-        p.select(surrogate, preset=preset)
+        self._select_first()
 
     def _build_step_controls(self) -> None:
         self.play = w.Play(value=0, min=0, max=0, step=1, interval=400, disabled=True)
@@ -251,40 +231,13 @@ class BranchingExplorerApp(traitlets.HasTraits):
         self.step_label.add_class("nsm-step-label")
         self.runner.observe(lambda _c: self._enable_steps(), names="running")
 
-    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
-        return self.widget._repr_mimebundle_(**kwargs)
-
     # ------------------------------------------------------------------------------------------
     # surrogate and target
     # ------------------------------------------------------------------------------------------
     figure = Part("view", "figure", "The app's FigureWidget (the explorer dashboard).")
-    surrogate = Part("picker", "surrogate", "The selected surrogate.")
-    preset_design = Part("picker", "preset_design", "The design behind a reachable target.")
-    time_limit = Part("controls", "time_limit", "The time limit in seconds.", settable=True)
-    trace = Part("runner", "trace", "Progress events of the running (or last) search.")
 
-    @property
-    def target(self) -> np.ndarray:
-        """The current target (a copy)."""
-        return self._target.copy()
-
-    #: ``select_surrogate(name, preset=None)``: select a surrogate, apply a preset (default: its
-    #: default preset)
-    select_surrogate = Part("picker", "select", "Select a surrogate and apply a preset.")
-    #: ``set_target_preset(name, seed=None)``: apply a preset (``gray-0.45``, ``reachable``,
-    #: ``unreachable``); returns the target
-    set_target_preset = Part("picker", "apply", "Apply a target preset; returns the target.")
-
-    def set_target(self, values: Any, keep_design: bool = False) -> None:
-        """Set a target by hand (one value per output); clears the shown search."""
-        v = self.picker.check(values)
-        if not keep_design:
-            self.picker.mark_custom()
-        self._on_target(v, False)
-
-    def _on_target(self, target: np.ndarray, new_surrogate: bool) -> None:
+    def _draw_for_target(self, new_surrogate: bool) -> None:
         if new_surrogate:  # the objective grid of a two-input surrogate, the boxes' axes
-            self.error, self.state = None, "idle"
             s = self.surrogate
             self._grid = None
             if s.network.input_size == 2:
@@ -292,7 +245,6 @@ class BranchingExplorerApp(traitlets.HasTraits):
 
                 self._grid = region_grid(s.network, s.lower, s.upper, RESOLUTION)
             self.view.axes(s)
-        self._target = np.array(target, dtype=np.float64)
         self.view.objective(self._grid, self._target)
         self._clear_search()
 
@@ -309,10 +261,8 @@ class BranchingExplorerApp(traitlets.HasTraits):
             "start": None,  # the search finds its own incumbents: the tree shows how
         }
 
-    def run(self, blocking: bool = False) -> InversionResult | None:
-        """Start a search of the current target; with ``blocking`` wait for its result
-        (``None`` if it failed: see :attr:`error`)."""
-        self.runner.require_idle()
+    def _solver(self) -> Any:
+        """The search of the current target (see :meth:`AppShell.run`)."""
         s, target, opts = self.surrogate, self.target, self.solve_options()
 
         def solve(**run: Any) -> InversionResult:
@@ -322,20 +272,10 @@ class BranchingExplorerApp(traitlets.HasTraits):
             return problem.solve(**opts, **run)
 
         self._live_problem, self._limit = None, opts["time_limit"]
-        self.error, self.state = None, "running"
+        return solve
+
+    def _clear_for_run(self) -> None:
         self._clear_search()
-        self.runner.start(solve)
-        return self.runner.wait() if blocking else None
-
-    stop = Part("controls", "stop", "Ask the running search to stop; its tree is kept.")
-    wait = Part("runner", "wait", "``wait(timeout=None)``: the result once the search ended.")
-
-    def reset(self) -> None:
-        """Stop any search and restore the defaults."""
-        self.controls.halt()
-        d = self._defaults
-        self.time_limit = d["time_limit"]
-        self.picker.select(d["surrogate"], preset=d["preset"], seed=d["seed"])
 
     # ------------------------------------------------------------------------------------------
     # stepping and selecting
@@ -414,14 +354,13 @@ class BranchingExplorerApp(traitlets.HasTraits):
         self.export.refresh()
         self._render_status()
 
-    def _export_context(self) -> dict[str, Any] | None:
+    def _export_title(self) -> str:
         nodes = getattr(self.result, "nodes", 0)
-        title = f"{self.surrogate.name}: branch-and-bound, {nodes} nodes"
-        return result_context(self.result, self.surrogate, title)
+        return f"{self.surrogate.name}: branch-and-bound, {nodes} nodes"
 
     def _draw_live(self, trace: list[TracePoint], elapsed: float) -> None:
         self.view.progress(trace, until=elapsed)
-        tree = getattr(self._live_problem, "live_tree", None)
+        tree = live_tree(trace)  # the search's TreeEvent: its tree grows as the search runs
         pos = bp.tree_layout(tree, MAX_TREE_NODES) if tree is not None and len(tree) else {}
         if pos:
             self.view.tree(tree, pos, len(pos) - 1)
@@ -434,17 +373,15 @@ class BranchingExplorerApp(traitlets.HasTraits):
         u = self.runner.updates
         self.controls.show(live_html("running", trace, elapsed, self._limit, stage, nodes, u))
 
-    def _finish(self, res: InversionResult) -> None:
+    def _draw_result(self, res: InversionResult) -> None:
         self.view.progress(res.trace, until=res.seconds)
-        self.result, self.tree, self.state = res, res.tree, "done"
-        self.export.refresh()
+        self.tree = res.tree
         if self.tree is not None and len(self.tree):
             self._pos = bp.tree_layout(self.tree, MAX_TREE_NODES)
             self._steps = bp.tree_steps(self.tree, MAX_TREE_NODES)
             self.view.finished(self.tree, self._pos)
             self.view.best(self.surrogate, res.x)
             self._set_step_controls()
-        self._render_status()
 
     def _draw_step(self) -> None:
         """The tree, the partition and the progress marker at :attr:`step`; selects the box
@@ -466,12 +403,6 @@ class BranchingExplorerApp(traitlets.HasTraits):
         self.view.selection(s, tree, self._pos, i)
         shown = tree is not None and i >= 0
         self.info.value = info_html(s, tree, tree.nodes[i], self.result) if shown else ""
-
-    def _render_status(self, error: BaseException | None = None) -> None:
-        """The status line (of the ``error`` that just happened, where one is given)."""
-        if error is not None:
-            self.error, self.state = error, "error"
-        self.controls.render(self.state, self.error, self.result, IDLE, self._done_html)
 
     def _done_html(self, res: InversionResult) -> str:
         tree = self.tree

@@ -12,7 +12,7 @@ with its bound and gap.  The finished (or stopped) solve shows the design in its
 target against the re-simulated prediction.
 
 Every finished (or stopped) run on the same surrogate and target is kept
-(:mod:`nsmlib.apps._runs`, at most :data:`~nsmlib.apps._runs.MAX_RUNS`, the oldest dropped):
+(:mod:`nsmlib.apps.runs`, at most :data:`~nsmlib.apps.runs.MAX_RUNS`, the oldest dropped):
 its incumbent (solid) and bound (dashed) stay in the gap panel, one colour per run, under the
 live run's curves, as the paper's Fig. 6 compares the MILP alone with the hybrid on one
 target; a table under the figure lists them (mode, status, objective, bound, gap, seconds to
@@ -50,15 +50,14 @@ import traitlets
 
 from nsmlib import problem as problem_module
 from nsmlib import surrogates
-from nsmlib.apps._export import ExportBar, result_context
-from nsmlib.apps._figure import AppBox, Dashboard
-from nsmlib.apps._limits import clamp_threads, clamp_time
-from nsmlib.apps._presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
-from nsmlib.apps._presets import NOISE as NOISE
-from nsmlib.apps._presets import SurrogatePicker
-from nsmlib.apps._runner import REDRAW_S, BackgroundRun, RunControls, done_html, live_html
-from nsmlib.apps._runs import MAX_RUNS, KeptRun, RunsPanel, problem_key
-from nsmlib.apps._settings import Part, _row, design_table
+from nsmlib.apps.figure import AppBox, Dashboard
+from nsmlib.apps.limits import clamp_threads, clamp_time
+from nsmlib.apps.presets import GRAY_LEVELS as GRAY_LEVELS  # public here too
+from nsmlib.apps.presets import NOISE as NOISE
+from nsmlib.apps.runner import REDRAW_S, done_html, live_html
+from nsmlib.apps.runs import MAX_RUNS, KeptRun, RunsPanel, problem_key
+from nsmlib.apps.settings import Part, design_table, row_layout
+from nsmlib.apps.shell import AppShell
 from nsmlib.plots import hybrid as hp
 from nsmlib.problem import InverseProblem
 from nsmlib.result import InversionResult, TracePoint
@@ -84,7 +83,7 @@ def available_modes() -> list[str]:
     return [m for m, (_, opts) in MODES.items() if opts["method"] in problem_module.METHODS]
 
 
-class GapWatchApp(traitlets.HasTraits):
+class GapWatchApp(AppShell):
     """Start a solve and watch its incumbent and bound; the widget is :attr:`widget`.
 
     Parameters
@@ -120,17 +119,15 @@ class GapWatchApp(traitlets.HasTraits):
         The last finished (or stopped) solve.
     run_history : list of KeptRun
         The finished (or stopped) runs kept on the current surrogate and target, oldest first.
-    runner, picker, controls, dashboard, runs
-        The app's parts (:class:`~nsmlib.apps._runner.BackgroundRun`,
-        :class:`~nsmlib.apps._presets.SurrogatePicker`,
-        :class:`~nsmlib.apps._runner.RunControls`, :class:`~nsmlib.apps._figure.Dashboard`,
-        :class:`~nsmlib.apps._runs.RunsPanel`).
+    runner, picker, controls, export
+        The shell's parts (see :class:`~nsmlib.apps.shell.AppShell`).
+    dashboard, runs
+        The app's own parts (:class:`~nsmlib.apps.figure.Dashboard`,
+        :class:`~nsmlib.apps.runs.RunsPanel`).
     """
 
     mode = traitlets.Unicode("milp")
-    running = traitlets.Bool(False)
-    state = traitlets.Unicode("idle")
-    result = traitlets.Any(None, allow_none=True)
+    idle_text = IDLE
 
     def __init__(
         self,
@@ -143,38 +140,25 @@ class GapWatchApp(traitlets.HasTraits):
         bounds: str = "auto",
         gradient_start: bool = True,
     ) -> None:
-        super().__init__()
-        names = surrogates.names()
-        if not names:
-            raise RuntimeError("no shipped surrogates found")
-        if surrogate is None:
-            surrogate = "spectral-4ink" if "spectral-4ink" in names else names[0]
-        if surrogate not in names:
-            raise ValueError(f"no shipped surrogate {surrogate!r}; choose one of {names}")
+        super().__init__(
+            surrogate,
+            surrogates.names(),
+            ("gray", "reachable", "unreachable"),
+            f"gray-{GRAY_LEVELS[1]:g}",
+            time_limit=time_limit,
+            run_label="Start",
+            runner_name="nsm-gapwatch",
+            preset=preset,
+            seed=seed,
+            preferred=("spectral-4ink",),
+        )
         modes = available_modes()
         if mode not in modes:
             raise ValueError(f"unknown mode {mode!r}; choose one of {modes}")
         self.threads = threads
         self.bounds_method = bounds
-        self._defaults = {"surrogate": surrogate, "time_limit": float(time_limit), "mode": mode}
-        self._defaults.update(preset=preset, seed=int(seed), gradient_start=bool(gradient_start))
-        self.error: BaseException | None = None
-        self._target = np.zeros(0)
+        self._defaults.update(mode=mode, gradient_start=bool(gradient_start))
         self._run: dict[str, Any] = {"mode": mode, "time_limit": float(time_limit), "key": None}
-        self.runner = BackgroundRun(
-            self._draw_live, self._finish, self._render_status, name="nsm-gapwatch"
-        )
-        traitlets.dlink((self.runner, "running"), (self, "running"))
-        self.picker = p = SurrogatePicker(
-            names,
-            ("gray", "reachable", "unreachable"),
-            default=f"gray-{GRAY_LEVELS[1]:g}",
-            seed=seed,
-            on_target=self._on_target,
-            on_error=self._render_status,
-            guard=self.runner.require_idle,
-        )
-        self.controls = c = RunControls(self.runner, "Start", self.run, self.reset, time_limit)
         self.mode_toggle = w.ToggleButtons(
             options=[(MODES[m][0], m) for m in modes],
             value=mode,
@@ -186,22 +170,20 @@ class GapWatchApp(traitlets.HasTraits):
             value=bool(gradient_start), description="gradient start", indent=False
         )
         self.gradient_box.add_class("nsm-gradient-start")
-        c.lock(*p.controls, self.mode_toggle, self.gradient_box)
+        c = self.controls
+        c.lock(self.mode_toggle, self.gradient_box)
+        self.mode = mode
         traitlets.link((self, "mode"), (self.mode_toggle, "value"))
         self.dashboard = Dashboard(sources=SOURCES, runs=MAX_RUNS)
         self.runs = RunsPanel(self.dashboard, MAX_RUNS)
         c.lock(self.runs.clear_button)
         self.details = w.HTML(layout=w.Layout(margin="0 0 0 8px"))
         self.details.add_class("nsm-details")
-        self.export = ExportBar(self._export_context)
-        self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
-        self.description = p.description
         self.start_button, self.stop_button, self.reset_button = c.buttons
-        self.time_limit_slider, self.status = c.time_limit_slider, c.status
         self.widget = AppBox(
             [
-                *p.rows(hint=False),
-                w.HBox([self.mode_toggle, self.gradient_box], layout=_row()),
+                *self.picker.rows(hint=False),
+                w.HBox([self.mode_toggle, self.gradient_box], layout=row_layout()),
                 c.row(),
                 c.status,
                 self.dashboard.watch.box,
@@ -212,18 +194,12 @@ class GapWatchApp(traitlets.HasTraits):
             self.dashboard.watch,
             "nsm-gapwatch-app",
         )
-        p.select(surrogate, preset=preset)
-
-    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
-        return self.widget._repr_mimebundle_(**kwargs)
+        self._select_first()
 
     # ------------------------------------------------------------------------------------------
     # surrogate, target, mode
     # ------------------------------------------------------------------------------------------
     figure = Part("dashboard", "figure", "The app's FigureWidget (dashboard and sources).")
-    surrogate = Part("picker", "surrogate", "The selected surrogate.")
-    preset_design = Part("picker", "preset_design", "The design behind a reachable target.")
-    time_limit = Part("controls", "time_limit", "The time limit in seconds.", settable=True)
     gradient_start = Part("gradient_box", "value", "Start from the gradient design.", True)
 
     @property
@@ -235,35 +211,11 @@ class GapWatchApp(traitlets.HasTraits):
         """Forget the kept runs (what *Clear runs* does)."""
         self.runs.clear()
 
-    @property
-    def target(self) -> np.ndarray:
-        """The current target (a copy)."""
-        return self._target.copy()
-
-    #: ``select_surrogate(name, preset=None)``: select a surrogate, apply a preset (default: its
-    #: default preset)
-    select_surrogate = Part("picker", "select", "Select a surrogate and apply a preset.")
-    #: ``set_target_preset(name, seed=None)``: apply a preset (``gray-0.45``, ``reachable``,
-    #: ``unreachable``); returns the target
-    set_target_preset = Part("picker", "apply", "Apply a target preset; returns the target.")
-
-    def set_target(self, values: Any) -> None:
-        """Set a target by hand (one value per output)."""
-        v = self.picker.check(values)
-        self.picker.mark_custom()
-        self._on_target(v, False)
-
-    def _on_target(self, target: np.ndarray, new_surrogate: bool) -> None:
+    def _draw_for_target(self, new_surrogate: bool) -> None:
         p = self.picker
-        if new_surrogate:
-            self.error, self.state = None, "idle"
-        self._target = np.array(target, dtype=np.float64)
         self.runs.set_problem(problem_key(p.surrogate.name, self._target))
-        self.result = None
         self.dashboard.reset(p.surrogate, p.output_axis, self._target, p.preset_design)
         self.details.value = ""
-        self.export.refresh()
-        self._render_status()
 
     @traitlets.validate("mode")
     def _check_mode(self, proposal: dict) -> str:
@@ -285,19 +237,10 @@ class GapWatchApp(traitlets.HasTraits):
     # ------------------------------------------------------------------------------------------
     # running
     # ------------------------------------------------------------------------------------------
-    trace = Part("runner", "trace", "Progress events of the running (or last) solve.")
-    updates = Part("runner", "updates", "Live redraws of the running (or last) solve.")
-
-    def run(self, blocking: bool = False) -> InversionResult | None:
-        """Start a solve of the current target in the current mode; with ``blocking`` wait for
-        its result (``None`` if it failed: see :attr:`error`)."""
-        self.runner.require_idle()
-        s, target, opts, bounds = (
-            self.surrogate,
-            self.target,
-            self.solve_options(),
-            self.bounds_method,
-        )
+    def _solver(self) -> Any:
+        """The solve of the current target in the current mode (see :meth:`AppShell.run`)."""
+        s, target, opts = self.surrogate, self.target, self.solve_options()
+        bounds = self.bounds_method
 
         def solve(**run: Any) -> InversionResult:
             cons = s.design_constraints()
@@ -308,27 +251,21 @@ class GapWatchApp(traitlets.HasTraits):
 
         key = problem_key(s.name, target)
         self._run = {"mode": self.mode, "time_limit": opts["time_limit"], "key": key}
-        self.result, self.error, self.state = None, None, "running"
-        self.dashboard.clear_prediction()
-        self.dashboard.draw_design(s, None, self.preset_design)
-        self.details.value = ""
-        self.export.refresh()
-        self.runner.start(solve)
-        return self.runner.wait() if blocking else None
+        return solve
 
-    stop = Part(
-        "controls", "stop", "Ask the running solve to stop; the best design so far is kept."
-    )
-    wait = Part("runner", "wait", "``wait(timeout=None)``: the result once the solve ended.")
+    def _clear_for_run(self) -> None:
+        self.dashboard.clear_prediction()
+        self.dashboard.draw_design(self.surrogate, None, self.preset_design)
+        self.details.value = ""
+
+    def _reset_settings(self) -> None:
+        d = self._defaults
+        self.gradient_start = d["gradient_start"]
+        self.mode = d["mode"]
 
     def reset(self) -> None:
         """Stop any solve and restore the defaults (the kept runs are forgotten)."""
-        self.controls.halt()
-        d = self._defaults
-        self.time_limit = d["time_limit"]
-        self.gradient_start = d["gradient_start"]
-        self.mode = d["mode"]
-        self.picker.select(d["surrogate"], preset=d["preset"], seed=d["seed"])
+        super().reset()
         self.runs.clear()
 
     # ------------------------------------------------------------------------------------------
@@ -360,25 +297,15 @@ class GapWatchApp(traitlets.HasTraits):
             return "no design yet"
         return "incumbents: " + ", ".join(f"{s} {len(d['x'])}" for s, d in marks.items())
 
-    def _finish(self, res: InversionResult) -> None:
+    def _draw_result(self, res: InversionResult) -> None:
         mode, key = self._run["mode"], self._run["key"]
         if key == problem_key(self.surrogate.name, self._target):  # else: not comparable
             self.runs.keep(mode, MODES[mode][0], res, key)
         self.dashboard.show(res, self.surrogate, self.picker.output_axis, self.preset_design)
         self.details.value = self._details_html(res)
-        self.result, self.state = res, "done"
-        self.export.refresh()
-        self._render_status()
 
-    def _export_context(self) -> dict[str, Any] | None:
-        title = f"{self.surrogate.name}: {MODES[self._run['mode']][0]}"
-        return result_context(self.result, self.surrogate, title)
-
-    def _render_status(self, error: BaseException | None = None) -> None:
-        """The status line (of the ``error`` that just happened, where one is given)."""
-        if error is not None:
-            self.error, self.state = error, "error"
-        self.controls.render(self.state, self.error, self.result, IDLE, self._done_html)
+    def _export_title(self) -> str:
+        return f"{self.surrogate.name}: {MODES[self._run['mode']][0]}"
 
     def _done_html(self, res: InversionResult) -> str:
         nodes = max((p.nodes for p in res.trace), default=0)

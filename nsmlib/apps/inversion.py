@@ -29,14 +29,14 @@ import traitlets
 
 from nsmlib import surrogates
 from nsmlib.apps._bounds_view import BoundsView
-from nsmlib.apps._export import ExportBar
-from nsmlib.apps._figure import AppBox, Dashboard
-from nsmlib.apps._limits import CHART_BOUNDS_MIN_S, clamp_threads, clamp_time, time_left
-from nsmlib.apps._presets import CUSTOM, LABELS, SurrogatePicker
-from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html
-from nsmlib.apps._settings import DEFAULT_TIME_LIMIT, REFRESH_S, Part, _row, design_table
-from nsmlib.apps._targets import TargetSliders
-from nsmlib.apps._upload import ModelUpload
+from nsmlib.apps.figure import AppBox, Dashboard
+from nsmlib.apps.limits import CHART_BOUNDS_MIN_S, clamp_threads, clamp_time, time_left
+from nsmlib.apps.presets import CUSTOM, LABELS
+from nsmlib.apps.runner import done_html, live_html
+from nsmlib.apps.settings import DEFAULT_TIME_LIMIT, REFRESH_S, Part, design_table, row_layout
+from nsmlib.apps.shell import AppShell
+from nsmlib.apps.targets import TargetSliders
+from nsmlib.apps.upload import ModelUpload
 from nsmlib.problem import InverseProblem
 from nsmlib.result import InversionResult, TracePoint, relative_gap
 
@@ -57,7 +57,7 @@ IDLE = (
 )
 
 
-class InversionApp(traitlets.HasTraits):
+class InversionApp(AppShell):
     """Pick a surrogate, set a target, solve and certify; the widget is :attr:`widget`.
 
     Parameters
@@ -82,17 +82,18 @@ class InversionApp(traitlets.HasTraits):
         Trait, the last finished result (``None`` before the first, or after a surrogate change).
     state : str
         Trait, ``"idle"``, ``"solving"``, ``"done"`` or ``"error"``.
-    runner : BackgroundRun
-        Runs the solve; ``picker`` (:class:`~nsmlib.apps._presets.SurrogatePicker`), the target
-        sliders, ``controls`` (:class:`~nsmlib.apps._runner.RunControls`) and ``dashboard``
-        (:class:`~nsmlib.apps._figure.Dashboard`) are the app's parts.
+    runner, picker, controls, export
+        The shell's parts (see :class:`~nsmlib.apps.shell.AppShell`); the target sliders
+        (:class:`~nsmlib.apps.targets.TargetSliders`), ``dashboard``
+        (:class:`~nsmlib.apps.figure.Dashboard`), ``bounds_view`` and ``upload`` are the app's
+        own.
     widget : AppBox
         The whole app (an :class:`ipywidgets.VBox`).
     """
 
     solving = traitlets.Bool(False)
-    result = traitlets.Any(None, allow_none=True)
-    state = traitlets.Unicode("idle")
+    idle_text = IDLE
+    busy_state = "solving"
 
     def __init__(
         self,
@@ -102,46 +103,31 @@ class InversionApp(traitlets.HasTraits):
         seed: int = 0,
         threads: int | None = None,
     ) -> None:
-        super().__init__()
-        names = surrogates.names()
-        if not names:
-            raise RuntimeError("no shipped surrogates found")
-        if surrogate is None:
-            surrogate = "demo-peaks-2" if "demo-peaks-2" in names else names[0]
-        if surrogate not in names:
-            raise ValueError(f"no shipped surrogate {surrogate!r}; choose one of {names}")
+        super().__init__(
+            surrogate,
+            surrogates.names(),
+            PRESETS,
+            preset,
+            time_limit=time_limit,
+            run_label="Solve",
+            runner_name="nsm-inversion-refresh",
+            preset=preset,
+            seed=seed,
+            preferred=("demo-peaks-2",),
+            keep_preset=True,
+            preset_width="460px",
+            redraw_s=REFRESH_S,
+        )
         if preset not in PRESETS or preset == CUSTOM:
             raise ValueError(f"unknown preset {preset!r}; choose one of {list(PRESETS)[:-1]}")
         self.threads = threads
-        self._defaults = {"surrogate": surrogate, "time_limit": float(time_limit)}
-        self._defaults.update(preset=preset, seed=int(seed))
-        self.error: BaseException | None = None
         self._solve_target: np.ndarray | None = None
         self._target_edited = False
         self._limit = float(time_limit)
-        self.runner = BackgroundRun(
-            self._draw_live,
-            self._finish,
-            self._render_status,
-            redraw_s=REFRESH_S,
-            name="nsm-inversion-refresh",
-        )
         traitlets.dlink((self.runner, "running"), (self, "solving"))
-        self.picker = p = SurrogatePicker(
-            names,
-            PRESETS,
-            default=preset,
-            keep_preset=True,
-            seed=seed,
-            on_target=self._on_target,
-            on_error=self._render_status,
-            guard=self.runner.require_idle,
-            preset_width="460px",
-        )
+        p, c = self.picker, self.controls
         self.target_sliders = TargetSliders(self._on_slider_edit, self._draw_target)
-        self.controls = c = RunControls(self.runner, "Solve", self.solve, self.reset, time_limit)
         c.run_button.tooltip = "solve and certify"
-        c.lock(*p.controls)
         self.runner.observe(self._lock_sliders, names="running")
         self.dashboard = Dashboard()
         self.details = w.HTML(layout=w.Layout(margin="0 0 0 8px"))
@@ -156,7 +142,6 @@ class InversionApp(traitlets.HasTraits):
         )
         self.grid_toggle.add_class("nsm-grid-mode")
         self.upload = ModelUpload(p.add, self.runner.require_idle)
-        self.export = ExportBar(self._export_context)
         c.lock(self.bounds_view.toggle, self.grid_toggle, self.upload.button)
         #: per (surrogate, target): the objective of each grid mode solved (Fig. 5)
         self._grid_objectives: dict[str, float] = {}
@@ -164,18 +149,16 @@ class InversionApp(traitlets.HasTraits):
         self._problem: InverseProblem | None = None
         #: ``(label, NetworkBounds)`` the last answer was found on (see :meth:`_bounds_used`)
         self._used_bounds: tuple[str | None, Any] | None = None
-        self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
-        self.description, self.target_hint = p.description, p.hint
+        self.target_hint = p.hint
         self.sliders_box = self.target_sliders.box
         self.solve_button, self.stop_button, self.reset_button = c.buttons
-        self.time_limit_slider, self.status = c.time_limit_slider, c.status
         self.widget = AppBox(
             [
                 *p.rows(),
                 self.upload.row,
                 self.sliders_box,
                 self.target_sliders.message,
-                w.HBox([self.bounds_view.toggle, self.grid_toggle], layout=_row()),
+                w.HBox([self.bounds_view.toggle, self.grid_toggle], layout=row_layout()),
                 c.row(margin="10px 0 0 0"),
                 c.status,
                 self.dashboard.watch.box,
@@ -186,10 +169,7 @@ class InversionApp(traitlets.HasTraits):
             self.dashboard.watch,
             "nsm-inversion-app",
         )
-        p.select(surrogate)
-
-    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
-        return self.widget._repr_mimebundle_(**kwargs)
+        self._select_first()
 
     def display(self) -> None:
         """Display the app in the current notebook output."""
@@ -201,10 +181,8 @@ class InversionApp(traitlets.HasTraits):
     # surrogate and target
     # ------------------------------------------------------------------------------------------
     figure = Part("dashboard", "figure", "The app's FigureWidget (the dashboard).")
-    surrogate = Part("picker", "surrogate", "The selected surrogate.")
     preset_design = Part("picker", "preset_design", "The design behind a random preset.")
     sliders = Part("target_sliders", "sliders", "One slider per output component.")
-    time_limit = Part("controls", "time_limit", "The solver time limit in seconds.")
 
     @property
     def surrogate_name(self) -> str:
@@ -315,7 +293,7 @@ class InversionApp(traitlets.HasTraits):
         return c, rounding
 
     def load_model(self, name: str, content: bytes) -> Any:
-        """Read an uploaded model file (``.onnx`` or ``.pt``, see :mod:`nsmlib.apps._upload`)
+        """Read an uploaded model file (``.onnx`` or ``.pt``, see :mod:`nsmlib.apps.upload`)
         and select it; ``None`` (and a message beside the upload button) when refused."""
         return self.upload.load(name, content)
 
@@ -333,7 +311,10 @@ class InversionApp(traitlets.HasTraits):
             The result when ``blocking`` (``None`` if the solve failed: see :attr:`error`);
             otherwise ``None`` (see :meth:`wait`).
         """
-        self.runner.require_idle()
+        return self.run(blocking)
+
+    def _solver(self) -> Any:
+        """The solve of the current target (see :meth:`AppShell.run`)."""
         s, target, opts = self.surrogate, self.target, self.solve_options()
         method, (constraints, rounding) = self.bounds_method, self.constraints()
 
@@ -353,12 +334,11 @@ class InversionApp(traitlets.HasTraits):
 
         self._limit = opts["time_limit"]
         self._solve_target, self._target_edited = target, False
-        self.result, self.error, self.state = None, None, "solving"
+        return solve
+
+    def _clear_for_run(self) -> None:
         self.dashboard.clear_prediction()
         self._problem, self._used_bounds = None, None
-        self.export.refresh()
-        self.runner.start(solve)
-        return self.runner.wait() if blocking else None
 
     @staticmethod
     def _bounds_used(problem, res, started, opts, stop) -> tuple[str, Any] | None:
@@ -389,14 +369,6 @@ class InversionApp(traitlets.HasTraits):
     #: ask a running solve to stop; it returns the best design found so far (HiGHS stops at its
     #: next interrupt check, which can take a few seconds; the status line says "stopping")
     stop = Part("controls", "stop", "Ask a running solve to stop; the best design is kept.")
-    wait = Part("runner", "wait", "``wait(timeout=None)``: the result once the solve ended.")
-
-    def reset(self) -> None:
-        """Stop any solve and restore the defaults (surrogate, preset, seed, time limit)."""
-        self.controls.halt()
-        d = self._defaults
-        self.controls.time_limit = d["time_limit"]
-        self.picker.select(d["surrogate"], preset=d["preset"], seed=d["seed"])
 
     # ------------------------------------------------------------------------------------------
     # rendering
@@ -414,10 +386,9 @@ class InversionApp(traitlets.HasTraits):
             stage = "branch and bound…"
         self.controls.show(live_html("solving", trace, elapsed, self._limit, stage))
 
-    def _finish(self, res: InversionResult) -> None:
+    def _draw_result(self, res: InversionResult) -> None:
         self.dashboard.show(res, self.surrogate, self.picker.output_axis, self.preset_design)
         self.details.value = self._details_html(res)
-        self.result, self.state = res, "done"
         used = self._used_bounds
         if used is not None:
             label, bounds = used
@@ -429,8 +400,6 @@ class InversionApp(traitlets.HasTraits):
             self._grid_objectives["rounded" if res.status == "rounded" else "integer"] = float(
                 res.objective
             )
-        self.export.refresh()
-        self._render_status()
 
     def _export_context(self) -> dict[str, Any] | None:
         res = self.result
@@ -441,12 +410,6 @@ class InversionApp(traitlets.HasTraits):
             notes.append(res.message)
         return {"result": res, "target": self._solve_target, "surrogate": self.surrogate,
                 "notes": notes}  # fmt: skip
-
-    def _render_status(self, error: BaseException | None = None) -> None:
-        """The status line (of the ``error`` that just happened, where one is given)."""
-        if error is not None:
-            self.error, self.state = error, "error"
-        self.controls.render(self.state, self.error, self.result, IDLE, self._done_html)
 
     def _done_html(self, res: InversionResult) -> str:
         stale = (

@@ -51,12 +51,10 @@ import numpy as np
 import plotly.graph_objects as go
 import traitlets
 
-from nsmlib import surrogates
-from nsmlib.apps._export import ExportBar
-from nsmlib.apps._figure import FigureWatchdog
-from nsmlib.apps._limits import clamp_threads, clamp_time
-from nsmlib.apps._presets import SurrogatePicker
-from nsmlib.apps._robust_search import (
+from nsmlib import robustness, surrogates
+from nsmlib.apps.figure import AppBox, FigureWatchdog, figure_widget
+from nsmlib.apps.limits import clamp_threads, clamp_time
+from nsmlib.apps.robust_search import (
     EPS_FRACTION,
     MAX_COUNT,
     MAX_TIME_LIMIT,
@@ -68,21 +66,21 @@ from nsmlib.apps._robust_search import (
     RobustSearch,
     search,
 )
-from nsmlib.apps._robust_view import (
+from nsmlib.apps.robust_view import (
     DESIGN,
     FIG_HEIGHT,
     FIG_WIDTH,
     TARGET,
     WORST,
-    _Box,
-    _spectra_figure,
     counts_html,
     details_html,
+    spectra_figure,
 )
-from nsmlib.apps._runner import BackgroundRun, RunControls, state_html
-from nsmlib.apps._settings import Part, _fmt, _row
+from nsmlib.apps.runner import state_html
+from nsmlib.apps.settings import Part, fmt, row_layout
+from nsmlib.apps.shell import AppShell
+from nsmlib.methods import METHODS as SOLVE_METHODS
 from nsmlib.plots import robustness as rb
-from nsmlib.plots._widget import figure_widget
 
 __all__ = [
     "DEFAULT_SURROGATES",
@@ -103,8 +101,9 @@ __all__ = [
 #: 1 % (gaps 2-8 % at 0.5 %, 0.2-1.2 % at 0.2 %, still 0 of 4 at 12 s each), and 3 of 3 only at
 #: eps 0.05 % of its range with 5-10 s each
 DEFAULT_SURROGATES = ("photonics-4shell", "metasurface-8cyl")
-#: worst-case method -> label (see :func:`nsmlib.robustness.worst_case`)
-METHODS: dict[str, str] = {"auto": "auto", "bab": "branch-and-bound", "milp": "MILP"}
+#: worst-case method -> label: the names of :data:`nsmlib.robustness.METHODS`, the labels of
+#: :data:`nsmlib.methods.METHODS` (see :func:`nsmlib.robustness.worst_case`)
+METHODS: dict[str, str] = {m: SOLVE_METHODS.label(m) for m in robustness.METHODS}
 #: done status -> words of the status line
 DONE_WORDS = {
     "optimal": "every worst case certified",
@@ -124,7 +123,7 @@ def default_eps(s: Any) -> float:
     return float(f"{EPS_FRACTION * (span.min() if span.size else 1.0):.3g}")  # 0.7, not 0.7000…1
 
 
-class RobustDesignsApp(traitlets.HasTraits):
+class RobustDesignsApp(AppShell):
     """Search candidates, certify each one's worst case, compare them; widget :attr:`widget`.
 
     Parameters
@@ -161,17 +160,14 @@ class RobustDesignsApp(traitlets.HasTraits):
         Trait, the selected candidate (its row ``index``; ``-1``: none).
     result : RobustSearch or None
         The last finished (or stopped) search.
-    runner, picker, controls, bubbles, spectra
-        The app's parts (:class:`~nsmlib.apps._runner.BackgroundRun`,
-        :class:`~nsmlib.apps._presets.SurrogatePicker`,
-        :class:`~nsmlib.apps._runner.RunControls`, and the two figures'
-        :class:`~nsmlib.apps._figure.FigureWatchdog`).
+    runner, picker, controls, export
+        The shell's parts (see :class:`~nsmlib.apps.shell.AppShell`).
+    bubbles, spectra
+        The two figures' :class:`~nsmlib.apps.figure.FigureWatchdog`.
     """
 
-    running = traitlets.Bool(False)
-    state = traitlets.Unicode("idle")
     selected = traitlets.Int(-1)
-    result = traitlets.Any(None, allow_none=True)
+    idle_text = IDLE
 
     def __init__(
         self,
@@ -185,68 +181,51 @@ class RobustDesignsApp(traitlets.HasTraits):
         threads: int = 1,
         search_s: float = SEARCH_S,
     ) -> None:
-        super().__init__()
-        names = surrogates.names()
-        if not names:
-            raise RuntimeError("no shipped surrogates found")
-        if surrogate is None:
-            surrogate = next((n for n in DEFAULT_SURROGATES if n in names), names[0])
-        if surrogate not in names:
-            raise ValueError(f"no shipped surrogate {surrogate!r}; choose one of {names}")
+        preset = target if isinstance(target, str) or target is None else None
+        super().__init__(
+            surrogate,
+            surrogates.names(),
+            ("simulated", "reachable", "unreachable", "gray"),
+            "simulated",
+            time_limit=time_limit,
+            run_label="Search",
+            runner_name="nsm-robust",
+            preset=preset,
+            seed=seed,
+            preferred=DEFAULT_SURROGATES,
+            noun="search",
+            stop_tip="stop the search; the worst cases certified so far are kept",
+        )
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; choose one of {list(METHODS)}")
-        preset = target if isinstance(target, str) or target is None else None
         self.threads, self.search_s = max(1, int(threads)), float(search_s)
-        self._defaults = {"surrogate": surrogate, "preset": preset, "seed": int(seed)}
-        self._defaults.update(count=int(count), time_limit=float(time_limit), method=method)
+        self._defaults.update(count=int(count), method=method)
         self._eps_given: float | None = None if eps is None else float(eps)
-        self.error: BaseException | None = None
-        self._target = np.zeros(0)
         self._live = Live()
         self._drawn = -1
         self._run: dict[str, Any] = {}
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nsm-robust-solve")
-        self.runner = BackgroundRun(
-            self._draw_live, self._finish, self._render_status, name="nsm-robust", noun="search"
-        )
-        traitlets.dlink((self.runner, "running"), (self, "running"))
-        self.picker = p = SurrogatePicker(
-            names,
-            ("simulated", "reachable", "unreachable", "gray"),
-            default="simulated",
-            seed=seed,
-            on_target=self._on_target,
-            on_error=self._render_status,
-            guard=self.runner.require_idle,
-        )
-        stop_tip = "stop the search; the worst cases certified so far are kept"
-        self.controls = c = RunControls(
-            self.runner, "Search", self.run, self.reset, time_limit, stop_tip
-        )
+        c = self.controls
         c.time_limit_slider.description = "s / worst case"
         c.time_limit_slider.max = MAX_TIME_LIMIT
         self._build_settings(count, method)
-        c.lock(*p.controls, self.eps_box, self.count_box, self.method_toggle, c.reset_button)
+        c.lock(self.eps_box, self.count_box, self.method_toggle, c.reset_button)
         clicks = {name: self._on_click for name in rb.BUBBLE_TRACES if name != rb.SIZE_KEY}
         self.bubbles = FigureWatchdog(self._bubble_figure, clicks=clicks)
-        self.spectra = FigureWatchdog(_spectra_figure)
+        self.spectra = FigureWatchdog(spectra_figure)
         self.details = w.HTML(layout=w.Layout(margin="4px 0 0 8px", min_height="40px"))
         self.details.add_class("nsm-details")
-        self.surrogate_picker, self.preset_picker, self.seed_box = p.controls
-        self.description = p.description
         self.search_button, self.stop_button, self.reset_button = c.buttons
-        self.time_limit_slider, self.status = c.time_limit_slider, c.status
         self.spectra.box.add_class("nsm-spectra")
         self.bubbles.box.add_class("nsm-bubbles")
         figures = w.HBox(
             [self.bubbles.box, self.spectra.box], layout=w.Layout(flex_flow="row wrap")
         )
-        self.export = ExportBar(self._export_context)
-        self.widget = _Box(
+        self.widget = AppBox(
             [
-                *p.rows(),
-                w.HBox([self.eps_box, self.eps_hint], layout=_row()),
-                w.HBox([self.count_box, self.method_toggle], layout=_row()),
+                *self.picker.rows(),
+                w.HBox([self.eps_box, self.eps_hint], layout=row_layout()),
+                w.HBox([self.count_box, self.method_toggle], layout=row_layout()),
                 c.row(),
                 c.status,
                 figures,
@@ -256,7 +235,7 @@ class RobustDesignsApp(traitlets.HasTraits):
             [self.bubbles, self.spectra],
             "nsm-robust-app",
         )
-        p.select(surrogate, preset=preset)
+        self._select_first()
         if preset is None and target is not None:
             self.set_target(target)
 
@@ -289,27 +268,13 @@ class RobustDesignsApp(traitlets.HasTraits):
         )
         self.method_toggle.add_class("nsm-method")
 
-    def _repr_mimebundle_(self, **kwargs: Any) -> dict:
-        return self.widget._repr_mimebundle_(**kwargs)
-
     # ------------------------------------------------------------------------------------------
     # surrogate, target, settings
     # ------------------------------------------------------------------------------------------
     figure = Part("bubbles", "figure", "The bubble plot's FigureWidget.")
     spectra_figure = Part("spectra", "figure", "The spectra panel's FigureWidget.")
-    surrogate = Part("picker", "surrogate", "The selected surrogate.")
-    preset_design = Part("picker", "preset_design", "The design behind a reachable target.")
     count = Part("count_box", "value", "Candidates of the next search.", settable=True)
     method = Part("method_toggle", "value", "Worst-case method of the next search.", True)
-    #: ``select_surrogate(name, preset=None)``: select a surrogate, apply a preset
-    select_surrogate = Part("picker", "select", "Select a surrogate and apply a preset.")
-    #: ``set_target_preset(name, seed=None)``: apply a preset; returns the target
-    set_target_preset = Part("picker", "apply", "Apply a target preset; returns the target.")
-
-    @property
-    def target(self) -> np.ndarray:
-        """The current target (a copy)."""
-        return self._target.copy()
 
     @property
     def eps(self) -> float:
@@ -332,16 +297,9 @@ class RobustDesignsApp(traitlets.HasTraits):
     def time_limit(self, value: float) -> None:
         self.controls.time_limit = float(np.clip(value, 1.0, MAX_TIME_LIMIT))
 
-    def set_target(self, values: Any) -> None:
-        """Set a target by hand (one value per output)."""
-        v = self.picker.check(values)
-        self.picker.mark_custom()
-        self._on_target(v, False)
-
-    def _on_target(self, target: np.ndarray, new_surrogate: bool) -> None:
+    def _draw_for_target(self, new_surrogate: bool) -> None:
         s = self.surrogate
         if new_surrogate:
-            self.error, self.state = None, "idle"
             span = float(np.max(np.asarray(s.upper) - np.asarray(s.lower)))
             self.eps_box.max = max(span, 1e-9)
             self.eps_box.step = default_eps(s) / 10
@@ -349,7 +307,6 @@ class RobustDesignsApp(traitlets.HasTraits):
             self.eps = given if given is not None else default_eps(s)
             self._show_eps_hint()
             self._axes(s)
-        self._target = np.array(target, dtype=np.float64)
         self._clear()
 
     def _show_eps_hint(self) -> None:
@@ -384,43 +341,32 @@ class RobustDesignsApp(traitlets.HasTraits):
     # ------------------------------------------------------------------------------------------
     # running
     # ------------------------------------------------------------------------------------------
-    trace = Part("runner", "trace", "Progress events of the running (or last) search.")
-    updates = Part("runner", "updates", "Live redraws of the running (or last) search.")
-    stop = Part("controls", "stop", "Stop the search; the certified worst cases are kept.")
-    wait = Part("runner", "wait", "``wait(timeout=None)``: the result once the search ended.")
-
     @property
     def rows(self) -> list[dict]:
         """The candidates of the running (or last) search, sorted by nominal error (copies)."""
         return self._live.snapshot()[1]
 
-    def run(self, blocking: bool = False) -> RobustSearch | None:
-        """Start a search of the current target; with ``blocking`` wait for its result
-        (``None`` if it failed: see :attr:`error`)."""
-        self.runner.require_idle()
+    def _solver(self) -> Any:
+        """The search of the current target (see :meth:`AppShell.run`)."""
         s, target, opts = self.surrogate, self.target, self.search_options()
         net, lo, up = s.network, np.asarray(s.lower, float), np.asarray(s.upper, float)
         live, pool = Live(), self._pool
         self._live, self._drawn, self._run = live, -1, opts
-        self.result, self.error, self.state = None, None, "running"
-        self.export.refresh()
+
+        def solve(on_progress: Any, stop: threading.Event) -> RobustSearch:
+            return search(net, target, lo, up, opts, live, pool, on_progress, stop)
+
+        return solve
+
+    def _clear_for_run(self) -> None:
         if self.selected != -1:
             self.selected = -1  # draws the empty plot through _on_selected
         else:
             self._draw_selection([])
 
-        def solve(on_progress: Any, stop: threading.Event) -> RobustSearch:
-            return search(net, target, lo, up, opts, live, pool, on_progress, stop)
-
-        self.runner.start(solve)
-        return self.runner.wait() if blocking else None
-
-    def reset(self) -> None:
-        """Stop any search and restore the defaults."""
-        self.controls.halt()
+    def _reset_settings(self) -> None:
         d = self._defaults
-        self.time_limit, self.count, self.method = d["time_limit"], d["count"], d["method"]
-        self.picker.select(d["surrogate"], preset=d["preset"], seed=d["seed"])
+        self.count, self.method = d["count"], d["method"]
 
     # ------------------------------------------------------------------------------------------
     # selecting
@@ -483,8 +429,6 @@ class RobustDesignsApp(traitlets.HasTraits):
     def _clear(self) -> None:
         """Forget the shown search (a new target or surrogate)."""
         self._live, self._drawn, self._run = Live(), -1, {}
-        self.result = None
-        self.export.refresh()
         if self.selected != -1:
             self.selected = -1  # draws through _on_selected
         else:
@@ -542,21 +486,12 @@ class RobustDesignsApp(traitlets.HasTraits):
         res = self.result
         return None if res is None else {"search": res, "surrogate": self.surrogate}
 
-    def _finish(self, res: RobustSearch) -> None:
-        self.result, self.state = res, "done"
-        self.export.refresh()
+    def _draw_result(self, res: RobustSearch) -> None:
         best = res.most_robust()
         if self.selected < 0 and res.rows:
             self.select(best["index"] if best is not None else 0)
         else:
             self._draw_selection(res.rows)  # redraws the bubbles too
-        self._render_status()
-
-    def _render_status(self, error: BaseException | None = None) -> None:
-        """The status line (of the ``error`` that just happened, where one is given)."""
-        if error is not None:
-            self.error, self.state = error, "error"
-        self.controls.render(self.state, self.error, self.result, IDLE, self._done_html)
 
     def _done_html(self, res: RobustSearch) -> str:
         u = self.runner.updates
@@ -564,7 +499,7 @@ class RobustDesignsApp(traitlets.HasTraits):
         robust = (
             ""
             if best is None
-            else f" · most robust: design {best['index']} (bound {_fmt(best['bound'], '.5g')})"
+            else f" · most robust: design {best['index']} (bound {fmt(best['bound'], '.5g')})"
         )
         return (
             f"{state_html('done', res.status, u)} ({DONE_WORDS[res.status]})"

@@ -33,9 +33,9 @@ import ipywidgets as w
 import numpy as np
 
 from nsmlib import surrogates
-from nsmlib.apps._export import ExportBar
-from nsmlib.apps._figure import AppBox, FigureWatchdog
-from nsmlib.apps._inks import (
+from nsmlib.apps.export import ExportBar
+from nsmlib.apps.figure import AppBox, FigureWatchdog
+from nsmlib.apps.inks import (
     MAX_SIDE,
     N_BANDS,
     UploadError,
@@ -45,10 +45,10 @@ from nsmlib.apps._inks import (
     swatches_html,
     validate_upload,
 )
-from nsmlib.apps._limits import clamp_threads, clamp_time
-from nsmlib.apps._runner import BackgroundRun, RunControls, done_html, live_html, state_html
-from nsmlib.apps._settings import Part, _row
-from nsmlib.apps._typed import TypedEntry
+from nsmlib.apps.limits import clamp_threads, clamp_time
+from nsmlib.apps.runner import BackgroundRun, RunControls, done_html, live_html, state_html
+from nsmlib.apps.settings import Part, row_layout
+from nsmlib.apps.typed import TypedEntry
 from nsmlib.methods import SolveOptions, choose
 from nsmlib.physics import halftone
 from nsmlib.physics.colorimetry import spectra_to_hex, spectra_to_srgb
@@ -90,9 +90,9 @@ class SelectionApp:
     result : InversionResult or None
         The last finished result.
     runner, controls, watch
-        The app's parts (:class:`~nsmlib.apps._runner.BackgroundRun`,
-        :class:`~nsmlib.apps._runner.RunControls`,
-        :class:`~nsmlib.apps._figure.FigureWatchdog`).
+        The app's parts (:class:`~nsmlib.apps.runner.BackgroundRun`,
+        :class:`~nsmlib.apps.runner.RunControls`,
+        :class:`~nsmlib.apps.figure.FigureWatchdog`).
     """
 
     def __init__(
@@ -198,11 +198,11 @@ class SelectionApp:
                         self.seed_box,
                         self.d_entry.message,
                     ],
-                    layout=_row(),
+                    layout=row_layout(),
                 ),
                 w.HBox(
                     [self.k_box, self.random_button, self.clear_button, self.upload],
-                    layout=_row(),
+                    layout=row_layout(),
                 ),
                 self.targets_html,
                 c.row(margin="4px 0 0 0"),

@@ -34,6 +34,7 @@ def _solution_sources(notebook: Path) -> list[str]:
     return ["".join(c["source"]) for c in cells if "solution" in c["metadata"].get("tags", [])]
 
 
+@pytest.mark.slow
 def test_the_lesson_page_has_no_solutions(site) -> None:
     out, lessons = site
     (lesson,) = lessons
@@ -55,6 +56,7 @@ def test_the_lesson_page_has_no_solutions(site) -> None:
     assert f"href='{lesson['page']}'" in index
 
 
+@pytest.mark.slow
 def test_every_lesson_is_on_the_course_map(tmp_path) -> None:
     pytest.importorskip("nbconvert")
     from nsmlib.course.syllabus import lesson

@@ -151,6 +151,7 @@ def test_stop_interrupts_and_keeps_a_design():
     assert "data-node='0'" in app.info.value and not app.running
 
 
+@pytest.mark.slow
 def test_the_tree_grows_while_the_search_runs():
     app = BranchingExplorerApp("spectral-4ink", time_limit=30)
     app.set_target_preset("gray-0.2")

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from nsmlib import problem, surrogates
-from nsmlib.apps._runs import RunHistory, problem_key, time_to_best
 from nsmlib.apps.gapwatch import MAX_RUNS, MODES, SOURCES, GapWatchApp, available_modes
+from nsmlib.apps.runs import RunHistory, problem_key, time_to_best
 from nsmlib.plots import hybrid as hp
 from nsmlib.plots import results as rp
 

@@ -16,7 +16,7 @@ import re
 
 import pytest
 
-from nsmlib.apps._presets import LABELS
+from nsmlib.apps.presets import LABELS
 from nsmlib.io.export import to_onnx
 from nsmlib.network import random_mlp
 

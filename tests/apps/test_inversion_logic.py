@@ -44,6 +44,7 @@ def test_picker_lists_the_registry(app):
     assert "application/vnd.jupyter.widget-view+json" in str(app._repr_mimebundle_())
 
 
+@pytest.mark.slow
 def test_switching_surrogate_follows_its_sizes(app):
     try:
         for name in surrogates.names():

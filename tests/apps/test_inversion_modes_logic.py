@@ -57,6 +57,7 @@ def test_unknown_bound_method_is_refused(app4):
         app4.grid_mode = "sometimes"
 
 
+@pytest.mark.slow
 def test_integer_beats_rounding_on_the_grid():
     """Fig. 5 of the paper: the MILP on the grid against the continuous optimum rounded."""
     app = InversionApp("photonics-4shell", threads=1, time_limit=30)
@@ -87,6 +88,7 @@ def test_integer_beats_rounding_on_the_grid():
     assert app.constraints() == ({}, False)
 
 
+@pytest.mark.slow
 def test_rounding_restores_a_fixed_total():
     app = InversionApp("contoning-11ink", threads=1, time_limit=10)
     s = app.surrogate

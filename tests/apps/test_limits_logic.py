@@ -1,4 +1,4 @@
-"""The server-side limits of the apps (:mod:`nsmlib.apps._limits`), no browser: the time limit
+"""The server-side limits of the apps (:mod:`nsmlib.apps.limits`), no browser: the time limit
 clamp, one thread per visitor, the cross-process solve queue, and the bar of the time used."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import time
 
 import pytest
 
-from nsmlib.apps import _limits
-from nsmlib.apps._limits import QueueCancelled, SolveQueue, clamp_threads, clamp_time
-from nsmlib.apps._runner import BackgroundRun, RunControls
+from nsmlib.apps import limits
+from nsmlib.apps.limits import QueueCancelled, SolveQueue, clamp_threads, clamp_time
+from nsmlib.apps.runner import BackgroundRun, RunControls
 from nsmlib.result import InversionResult
 
 
@@ -58,7 +58,7 @@ def test_nothing_is_clamped_when_not_served(monkeypatch):
         monkeypatch.delenv(var, raising=False)
     assert clamp_time(1e5) == 1e5
     assert clamp_threads(None) is None and clamp_threads(4) == 4
-    assert _limits.default_queue() is None
+    assert limits.default_queue() is None
     assert BackgroundRun(print, print, print).queue is None
 
 
@@ -67,7 +67,7 @@ def test_clamps_when_served(served):
     for bad in (float("inf"), float("nan"), -3, 0, "x", None):
         assert clamp_time(bad) == 5.0
     assert clamp_threads(None) == 1 and clamp_threads(8) == 1
-    q = _limits.default_queue()
+    q = limits.default_queue()
     assert q.slots == 1 and q.folder == served
 
 
@@ -167,7 +167,7 @@ def test_the_queue_counts_across_processes(tmp_path):
         [
             sys.executable,
             "-c",
-            "import sys, time; from nsmlib.apps._limits import SolveQueue\n"
+            "import sys, time; from nsmlib.apps.limits import SolveQueue\n"
             f"q = SolveQueue({str(folder)!r}, 1)\n"
             "with q.slot():\n    print('in', flush=True); time.sleep(60)\n",
         ],

@@ -13,10 +13,10 @@ import plotly.graph_objects as go
 import pytest
 
 from nsmlib import surrogates
-from nsmlib.apps._figure import FigureWatchdog
-from nsmlib.apps._presets import GRAY_LEVELS, SurrogatePicker
-from nsmlib.apps._runner import BackgroundRun, RunControls, best_so_far
-from nsmlib.apps._targets import TargetSliders
+from nsmlib.apps.figure import FigureWatchdog
+from nsmlib.apps.presets import GRAY_LEVELS, SurrogatePicker
+from nsmlib.apps.runner import BackgroundRun, RunControls, best_so_far
+from nsmlib.apps.targets import TargetSliders
 from nsmlib.result import TracePoint
 
 

@@ -149,6 +149,7 @@ def test_exports_hold_every_candidate(app, searched):
     assert app.export.make("html") and "robust-report.html" in app.export.links.value
 
 
+@pytest.mark.slow
 def test_stop_keeps_what_was_certified(app, searched):
     app.method, app.count, app.time_limit = "milp", 6, 5
     try:

@@ -56,6 +56,7 @@ def test_targets_toggle_and_random():
     assert "no targets" in app.status.value
 
 
+@pytest.mark.slow
 def test_solve_shared_selection():
     app = SelectionApp(time_limit=6.0)
     app.d_slider.value = 2
@@ -126,6 +127,7 @@ def test_upload_through_app():
     assert "not a .npy" in app.status.value
 
 
+@pytest.mark.slow
 def test_default_pixels_give_a_verdict_worth_reading():
     app = SelectionApp(targets=3, threads=1)  # the notebook's default
     truth = list(app.truth)

@@ -134,6 +134,7 @@ async def _v1_round_trip(served, kernel_id: str, model_id: str) -> bool:
         ws.close()
 
 
+@pytest.mark.slow
 def test_legacy_websocket_does_not_hang_the_server(served):
     kernel_id, model_id = _render(served)
     outcome = _run(_legacy_attempt(served, kernel_id, model_id))
@@ -169,6 +170,7 @@ def test_legacy_header_is_not_read_as_v1():
     assert read_header_v1(v1)["msg_type"] == "comm_msg"
 
 
+@pytest.mark.slow
 def test_pages_need_the_token(served):
     status, _ = served.get("/voila/tree", token=False)
     assert status in (302, 403)  # to the login page, or refused
@@ -178,12 +180,14 @@ def test_pages_need_the_token(served):
     assert status == 200 and b"Voil" in body
 
 
+@pytest.mark.slow
 def test_no_sources_under_files(served):
     assert served.get("/voila/files/logo.png")[0] == 200
     for path in ("tiny.ipynb", "../serve/voila.py", "x.py", ".hidden.png"):
         assert served.get(f"/voila/files/{path}")[0] in (403, 404), path
 
 
+@pytest.mark.slow
 def test_plotly_widget_code_is_served_once_as_a_file(served):
     """The figures import plotly's widget code from the server instead of carrying it."""
     import plotly

@@ -160,6 +160,7 @@ async def _attack(served, kernel_id: str) -> dict:
     return {"ended": ended, "latencies": latencies, "answered": answered}
 
 
+@pytest.mark.slow
 def test_malformed_frames_close_their_socket_and_never_stall_the_server(served_tiny):
     kernel_id, _ = render(served_tiny)
     got = run_async(_attack(served_tiny, kernel_id))
@@ -177,6 +178,7 @@ def test_malformed_frames_close_their_socket_and_never_stall_the_server(served_t
     assert status == 200
 
 
+@pytest.mark.slow
 def test_template_paths_answer_404(served_tiny):
     assert served_tiny.get("/voila/templates/lab/static/voila.js")[0] == 200  # a real one
     for path in (
@@ -219,6 +221,7 @@ async def _request_info(served, kernel_id: str) -> str:
         ws.close()
 
 
+@pytest.mark.slow
 def test_the_token_reaches_no_kernel_and_no_log(tmp_path):
     apps = write_tiny_apps(tmp_path / "apps", "tiny.ipynb", "plain.ipynb")
     served = start_served(
@@ -296,6 +299,7 @@ async def _connect_and_leave(served, kernel_id: str) -> bool:
         ws.close()
 
 
+@pytest.mark.slow
 def test_a_page_that_connects_late_keeps_its_kernel(tmp_path):
     """A class arriving at once loads slowly: a page may connect its websocket long after it
     took its kernel (from the pool, whose idle time counts from the preheat).  Culled before
@@ -334,6 +338,7 @@ def _wait_log(served, text: str, timeout_s: float) -> None:
 # ------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_make_app_culls_a_kernel_left_idle(tmp_path):
     apps = write_tiny_apps(tmp_path / "apps")
     served = start_served(

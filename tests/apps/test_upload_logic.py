@@ -1,4 +1,4 @@
-"""Uploads of App 1 (:mod:`nsmlib.apps._upload`): safe readers, caps, clear refusals."""
+"""Uploads of App 1 (:mod:`nsmlib.apps.upload`): safe readers, caps, clear refusals."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-from nsmlib.apps._upload import PREFIX, parse_box, read_upload
 from nsmlib.apps.inversion import InversionApp
+from nsmlib.apps.upload import PREFIX, parse_box, read_upload
 from nsmlib.io.export import to_onnx, to_state_dict
 from nsmlib.network import random_mlp
 
@@ -166,7 +166,7 @@ def test_a_memory_bomb_upload_keeps_memory_flat():
 
     code = f"""
 import json
-from nsmlib.apps._upload import read_upload
+from nsmlib.apps.upload import read_upload
 
 def hwm():
     with open("/proc/self/status") as f:

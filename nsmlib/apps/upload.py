@@ -31,8 +31,9 @@ from typing import Any
 import ipywidgets as w
 import numpy as np
 
-from nsmlib.apps._settings import _row
+from nsmlib.apps.settings import row_layout
 from nsmlib.errors import InputError
+from nsmlib.io import FILE_READERS
 from nsmlib.surrogates import Surrogate
 
 #: default cap on an uploaded file, in MB (``NSM_UPLOAD_MB`` overrides); below the server's
@@ -42,7 +43,7 @@ MAX_UPLOAD_MB = 5.0
 MAX_PARAMETERS = 2_000_000
 #: most inputs or outputs of an uploaded network
 MAX_SIZE = 1000
-SUFFIXES = (".onnx", ".pt", ".pth")
+SUFFIXES = FILE_READERS  # the readers' registry, live: a reader added in Python is accepted too
 PREFIX = "upload: "
 
 
@@ -225,7 +226,7 @@ class ModelUpload:
         self.box.add_class("nsm-upload-box")
         self.message = w.HTML()
         self.message.add_class("nsm-upload-message")
-        self.row = w.HBox([self.button, self.box, self.message], layout=_row())
+        self.row = w.HBox([self.button, self.box, self.message], layout=row_layout())
         self.button.observe(self._on_upload, names="value")
 
     def load(self, name: str, content: bytes) -> Surrogate | None:

@@ -19,17 +19,17 @@ from typing import Any
 import ipywidgets as w
 import numpy as np
 
-from nsmlib.apps._settings import (
+from nsmlib.apps.settings import (
     FIG_HEIGHT,
     FIG_WIDTH,
     FIGURE_ACK_TIMEOUT_S,
     MARKERS_UP_TO,
     MAX_FIGURE_REBUILDS,
-    _kernel_loop,
+    kernel_loop,
 )
 from nsmlib.plots import hybrid as hp
 from nsmlib.plots import results as rp
-from nsmlib.plots._widget import figure_widget
+from nsmlib.plots._widget import figure_widget  # the one crossing into plots._widget
 from nsmlib.result import InversionResult, TracePoint
 
 
@@ -57,7 +57,7 @@ class FigureWatchdog:
     ) -> None:
         self.clicks = dict(clicks or {})
         self.timeout_s, self.max_rebuilds = float(timeout_s), int(max_rebuilds)
-        self.loop = _kernel_loop()
+        self.loop = kernel_loop()
         self.rebuilds = 0
         self.box = w.Box()
         self._check_pending = False
@@ -150,16 +150,25 @@ class FigureWatchdog:
 
 
 class AppBox(w.VBox):
-    """An app's root box: displaying it syncs its figure's state first (see
-    :meth:`FigureWatchdog.sync`), so that a view created later shows the figure as it is."""
+    """An app's root box: displaying it syncs its figures' state first (see
+    :meth:`FigureWatchdog.sync`), so that a view created later shows the figures as they are.
 
-    def __init__(self, children: Sequence[Any], watch: FigureWatchdog, css: str) -> None:
+    ``watch``: the figure's watchdog, or a list of them (App 5 has two figures).
+    """
+
+    def __init__(
+        self,
+        children: Sequence[Any],
+        watch: FigureWatchdog | Sequence[FigureWatchdog],
+        css: str,
+    ) -> None:
         super().__init__(list(children), layout=w.Layout(width="100%"))
         self.add_class(css)
-        self._watch = watch
+        self._watches = [watch] if isinstance(watch, FigureWatchdog) else list(watch)
 
     def _repr_mimebundle_(self, **kwargs: Any) -> Any:
-        self._watch.sync()
+        for watch in self._watches:
+            watch.sync()
         return super()._repr_mimebundle_(**kwargs)
 
 

@@ -1,5 +1,5 @@
-"""The view parts of App 5 (:mod:`nsmlib.apps.robust`): its root box, the spectra panel and
-the HTML of the selected design and of the counts."""
+"""The view parts of App 5 (:mod:`nsmlib.apps.robust`): the spectra panel and the HTML of the
+selected design and of the counts."""
 
 from __future__ import annotations
 
@@ -9,28 +9,14 @@ from typing import Any
 import numpy as np
 import plotly.graph_objects as go
 
-from nsmlib.apps._figure import AppBox, FigureWatchdog
-from nsmlib.apps._settings import _fmt, _fmt_gap
+from nsmlib.apps.settings import fmt, fmt_gap
 from nsmlib.plots._style import LEGEND_TOP, heading, new_figure
 
 FIG_WIDTH, FIG_HEIGHT = 610, 500
 TARGET, DESIGN, WORST = "target", "design F(x)", "worst case F(x′)"
 
 
-class _Box(AppBox):
-    """The app's root box: displaying it syncs both figures (see :class:`AppBox`)."""
-
-    def __init__(self, children: list, watches: list[FigureWatchdog], css: str) -> None:
-        super().__init__(children, watches[0], css)
-        self._others = watches[1:]
-
-    def _repr_mimebundle_(self, **kwargs: Any) -> Any:
-        for watch in self._others:
-            watch.sync()
-        return super()._repr_mimebundle_(**kwargs)
-
-
-def _spectra_figure() -> go.FigureWidget:
+def spectra_figure() -> go.FigureWidget:
     fig = new_figure(
         widget=True,
         title=heading("click a bubble to see its design"),
@@ -67,13 +53,13 @@ def details_html(s: Any, row: dict, m: int, eps: float) -> str:
             "stopped": "stopped before its worst case",
             "error": html.escape(str(row.get("message", "the worst case failed"))),
         }.get(status, "waiting for its worst case")
-        summary = f"nominal {_fmt(row['objective'])} · {what}"
+        summary = f"nominal {fmt(row['objective'])} · {what}"
     else:
         growth = res.bound - res.nominal
         summary = (
-            f"nominal {_fmt(res.nominal)} · worst attained {_fmt(res.objective)} · "
-            f"certified bound {_fmt(res.bound)} (growth ≤ {_fmt(growth, '.4g')}) · "
-            f"gap {_fmt_gap(res.gap)} · {html.escape(status.replace('_', ' '))} · "
+            f"nominal {fmt(res.nominal)} · worst attained {fmt(res.objective)} · "
+            f"certified bound {fmt(res.bound)} (growth ≤ {fmt(growth, '.4g')}) · "
+            f"gap {fmt_gap(res.gap)} · {html.escape(status.replace('_', ' '))} · "
             f"{html.escape(res.method)} · {res.seconds:.2f} s"
         )
     return (

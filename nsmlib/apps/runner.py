@@ -28,9 +28,9 @@ import ipywidgets as w
 import numpy as np
 import traitlets
 
-from nsmlib.apps import _limits
-from nsmlib.apps._settings import _fmt, _fmt_gap, _kernel_loop, _row
-from nsmlib.apps._typed import TypedEntry
+from nsmlib.apps import limits
+from nsmlib.apps.settings import fmt, fmt_gap, kernel_loop, row_layout
+from nsmlib.apps.typed import TypedEntry
 from nsmlib.methods.run import SolveRun
 from nsmlib.result import InversionResult, TracePoint, relative_gap
 
@@ -75,7 +75,7 @@ class BackgroundRun(traitlets.HasTraits):
     noun
         What the app calls a run in its messages.
     queue
-        The :class:`~nsmlib.apps._limits.SolveQueue` a solve waits in for a free slot;
+        The :class:`~nsmlib.apps.limits.SolveQueue` a solve waits in for a free slot;
         default: the machine's queue when served (``NSM_SERVED=1``), else none.
     """
 
@@ -92,16 +92,16 @@ class BackgroundRun(traitlets.HasTraits):
         redraw_s: float = REDRAW_S,
         name: str = "nsm-run",
         noun: str = "solve",
-        queue: _limits.SolveQueue | None | bool = True,
+        queue: limits.SolveQueue | None | bool = True,
     ) -> None:
         super().__init__()
-        self.queue = _limits.default_queue() if queue is True else queue or None
+        self.queue = limits.default_queue() if queue is True else queue or None
         #: ``listener(runner)`` on the kernel's thread at the start, at every redraw (queued
         #: or not) and at the end of a solve (the run controls draw the time used)
         self.listeners: list[Callable[[BackgroundRun], None]] = []
         self.on_progress, self.on_result, self.on_error = on_progress, on_result, on_error
         self.redraw_s, self.name, self.noun = float(redraw_s), name, noun
-        self.loop = _kernel_loop()
+        self.loop = kernel_loop()
         self._lock = threading.Lock()
         self._render_lock = threading.RLock()
         self._events: list[TracePoint] = []
@@ -302,8 +302,8 @@ def done_html(res: InversionResult, updates: int | None = None) -> str:
     word = STATUS_WORDS.get(res.status, res.status.replace("_", " "))
     return (
         f"{state_html('done', res.status, updates)} ({html.escape(word)})"
-        f" · objective {_fmt(res.objective)} · bound {_fmt(res.bound)}"
-        f" · <span class='nsm-gap'>gap {_fmt_gap(res.gap)}</span> · {res.seconds:.2f} s"
+        f" · objective {fmt(res.objective)} · bound {fmt(res.bound)}"
+        f" · <span class='nsm-gap'>gap {fmt_gap(res.gap)}</span> · {res.seconds:.2f} s"
     )
 
 
@@ -320,7 +320,7 @@ def live_html(
     inc, bnd, _ = best_so_far(trace)
     return (
         f"{state_html(state, updates=updates)} · {elapsed:.1f} s of {limit:.0f} s"
-        f" · incumbent {_fmt(inc)} · bound {_fmt(bnd)} · gap {_fmt_gap(relative_gap(inc, bnd))}"
+        f" · incumbent {fmt(inc)} · bound {fmt(bnd)} · gap {fmt_gap(relative_gap(inc, bnd))}"
         f"{extra} · <span style='color:#666'>{stage}</span>"
     )
 
@@ -386,9 +386,9 @@ class RunControls:
             self.reset_button.add_class("nsm-reset")
             self.reset_button.on_click(lambda _b: on_reset())
             self.buttons.append(self.reset_button)
-        cap = _limits.max_solve()
+        cap = limits.max_solve()
         self.time_limit_slider = w.FloatSlider(
-            value=_limits.clamp_time(time_limit),
+            value=limits.clamp_time(time_limit),
             min=1.0,
             max=cap if cap is not None else max(120.0, float(time_limit)),
             step=1.0,
@@ -443,11 +443,11 @@ class RunControls:
     def time_limit(self) -> float:
         """The time-limit slider's value in seconds (clamped to the server's cap on one solve,
         whatever value the page sent)."""
-        return _limits.clamp_time(self.time_limit_slider.value)
+        return limits.clamp_time(self.time_limit_slider.value)
 
     @time_limit.setter
     def time_limit(self, value: float) -> None:
-        value = _limits.clamp_time(value)
+        value = limits.clamp_time(value)
         self.time_limit_slider.max = max(self.time_limit_slider.max, float(value))
         self.time_limit_slider.value = float(value)
 
@@ -463,7 +463,7 @@ class RunControls:
                 *extra,
                 self.progress,
             ],
-            layout=_row(margin=margin),
+            layout=row_layout(margin=margin),
         )
 
     def _on_tick(self, runner: BackgroundRun) -> None:

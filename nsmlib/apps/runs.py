@@ -9,7 +9,7 @@ at most :data:`MAX_RUNS`, the oldest dropped first.  Another problem empties it:
 another target are not comparable.
 
 :class:`RunsPanel` draws the history into the pre-built slots of the app's
-:class:`~nsmlib.apps._figure.Dashboard` (``run k incumbent`` solid, ``run k bound`` dashed,
+:class:`~nsmlib.apps.figure.Dashboard` (``run k incumbent`` solid, ``run k bound`` dashed,
 :func:`nsmlib.plots.hybrid.run_trace_name`; ``k = 1`` the oldest kept run), under the live
 run's curves, and lists the runs in a table (``w.HTML`` of CSS class ``nsm-runs``, one
 ``tr`` per run with ``data-run``, ``data-mode`` and ``data-status``), with a *Clear runs*
@@ -30,7 +30,7 @@ from typing import Any
 import ipywidgets as w
 import numpy as np
 
-from nsmlib.apps._settings import _fmt, _fmt_gap, _row
+from nsmlib.apps.settings import fmt, fmt_gap, row_layout
 from nsmlib.plots import hybrid as hp
 from nsmlib.plots import results as rp
 from nsmlib.result import InversionResult, TracePoint
@@ -120,7 +120,7 @@ class KeptRun:
     def label(self, k: int) -> str:
         """``"run 1 · MILP alone · optimal 0.0123 in 4.2 s"`` for the ``k``-th kept run."""
         status = self.status.replace("_", " ")
-        found = _fmt(self.objective, ".3g") if np.isfinite(self.objective) else "no design"
+        found = fmt(self.objective, ".3g") if np.isfinite(self.objective) else "no design"
         return f"run {k} · {self.mode_label} · {status} {found} in {self.seconds:.3g} s"
 
 
@@ -216,9 +216,9 @@ def runs_table_html(runs: Sequence[KeptRun], limit: int = MAX_RUNS, dropped: int
             f"{swatch}{k}",
             html.escape(r.mode_label),
             html.escape(r.status.replace("_", " ")),
-            _fmt(r.objective),
-            _fmt(r.bound),
-            _fmt_gap(r.gap),
+            fmt(r.objective),
+            fmt(r.bound),
+            fmt_gap(r.gap),
             best,
             f"{r.seconds:.2f} s",
         )
@@ -240,7 +240,7 @@ class RunsPanel:
     Parameters
     ----------
     dashboard
-        The app's :class:`~nsmlib.apps._figure.Dashboard`, built with ``runs=limit`` slots.
+        The app's :class:`~nsmlib.apps.figure.Dashboard`, built with ``runs=limit`` slots.
     limit
         Runs kept at most.
     on_clear
@@ -277,7 +277,7 @@ class RunsPanel:
         self.clear_button.add_class("nsm-clear-runs")
         self.clear_button.on_click(lambda _b: self._clear_clicked())
         self.box = w.VBox(
-            [self.table, w.HBox([self.clear_button], layout=_row(margin="4px 0 0 8px"))],
+            [self.table, w.HBox([self.clear_button], layout=row_layout(margin="4px 0 0 8px"))],
             layout=w.Layout(margin="4px 0 8px 0"),
         )
         self.render()

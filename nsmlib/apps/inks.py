@@ -114,7 +114,7 @@ def selection_figure() -> Any:
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    from nsmlib.plots._widget import figure_widget
+    from nsmlib.apps.figure import figure_widget
 
     fig = make_subplots(
         rows=1,

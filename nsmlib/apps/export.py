@@ -16,7 +16,7 @@ from typing import Any
 
 import ipywidgets as w
 
-from nsmlib.apps._settings import _row
+from nsmlib.apps.settings import row_layout
 
 #: what each export button makes: key -> (label, MIME type)
 KINDS: dict[str, tuple[str, str]] = {
@@ -58,7 +58,7 @@ class ExportBar:
         ``context()`` -> ``None`` before a result, else a dict with ``result``, ``target``,
         ``surrogate`` (a :class:`~nsmlib.surrogates.Surrogate`) and optionally ``title`` and
         ``notes`` (for the report); or, for App 5, ``search`` (a
-        :class:`~nsmlib.apps._robust_search.RobustSearch`) and ``surrogate``.
+        :class:`~nsmlib.apps.robust_search.RobustSearch`) and ``surrogate``.
     """
 
     def __init__(self, context: Callable[[], dict[str, Any] | None]) -> None:
@@ -76,7 +76,7 @@ class ExportBar:
         )
         self.row = w.HBox(
             [w.HTML("<b>Export</b>&nbsp;"), *self.buttons.values(), hint, self.links],
-            layout=_row(margin="6px 0 0 0"),
+            layout=row_layout(margin="6px 0 0 0"),
         )
         self.row.add_class("nsm-export")
 

@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from nsmlib.apps._figure import FigureWatchdog
-from nsmlib.apps._settings import _fmt
+from nsmlib.apps.figure import FigureWatchdog
+from nsmlib.apps.settings import fmt
 from nsmlib.plots import bab as bp
 from nsmlib.plots.gap import gap_trace_data
 from nsmlib.result import InversionResult, TracePoint
@@ -184,14 +184,14 @@ def step_html(s: Any, tree: Any, steps: list[int], k: int, parent: int, new: lis
     """What step ``k`` of ``steps`` did: bound the root, or split ``parent`` into ``new``."""
     head = f"<b class='nsm-step-now' data-step='{k}'>step {k} of {len(steps) - 1}</b>"
     if k == 0:
-        return f"{head}: the root box bounded, bound {_fmt(tree.nodes[0].bound)}"
+        return f"{head}: the root box bounded, bound {fmt(tree.nodes[0].bound)}"
     p = tree.nodes[parent]
     name = s.input_names[p.split_dim] if p.split_dim >= 0 else "?"
     status = bp.statuses_at(tree, steps[k])
-    kids = ", ".join(f"node {i} ({status[i]}, bound {_fmt(tree[i].bound)})" for i in new)
+    kids = ", ".join(f"node {i} ({status[i]}, bound {fmt(tree[i].bound)})" for i in new)
     return (
         f"{head}: node {parent} split along {html.escape(name)} at "
-        f"{_fmt(p.split_value, '.4g')} into {kids}"
+        f"{fmt(p.split_value, '.4g')} into {kids}"
     )
 
 
@@ -212,15 +212,15 @@ def info_html(s: Any, tree: Any, node: Any, res: InversionResult | None) -> str:
         )
     gap = ""
     if res is not None and np.isfinite(res.objective):
-        margin = _fmt(node.bound - res.objective, ".3g")
-        gap = f" (incumbent {_fmt(res.objective)}, bound − incumbent {margin})"
+        margin = fmt(node.bound - res.objective, ".3g")
+        gap = f" (incumbent {fmt(res.objective)}, bound − incumbent {margin})"
     path = " → ".join(str(n.id) for n in tree.path(node.id))
     return (
         f"<div class='nsm-node-info' data-node='{node.id}'>"
         f"<b>node {node.id}</b> · status <b>{node.status}</b> · depth {node.depth}"
         f" · path {path}<br>"
         f"bound β = <b class='nsm-node-bound'>{node.bound:.6g}</b>{gap}"
-        f" · best value {_fmt(node.best_value)}"
+        f" · best value {fmt(node.best_value)}"
         f" · bounded at {node.seconds:.3f} s<br>"
         f"ReLUs: <b>{node.unstable}</b> unstable, <b>{total - node.unstable}</b> stable"
         f" of {total} · {split}"

@@ -9,8 +9,8 @@ from typing import Any
 import ipywidgets as w
 import numpy as np
 
-from nsmlib.apps._settings import REFRESH_S, SLIDER_WIDTH, _kernel_loop
-from nsmlib.apps._typed import TypedEntry
+from nsmlib.apps.settings import REFRESH_S, SLIDER_WIDTH, kernel_loop
+from nsmlib.apps.typed import TypedEntry
 
 
 def slider_limits(output_range: tuple[float, float]) -> tuple[float, float]:
@@ -27,12 +27,12 @@ class TargetSliders:
     The exact values live in :attr:`values` (a slider view may echo a value back rounded in its
     last digit); code moves the sliders with :meth:`move`.  A slider moved by hand changes its
     value, then calls ``on_edit()`` at once and ``on_draw()`` at most every
-    :data:`~nsmlib.apps._settings.REFRESH_S` seconds.
+    :data:`~nsmlib.apps.settings.REFRESH_S` seconds.
     """
 
     def __init__(self, on_edit: Callable[[], None], on_draw: Callable[[], None]) -> None:
         self.on_edit, self.on_draw = on_edit, on_draw
-        self.loop = _kernel_loop()
+        self.loop = kernel_loop()
         self.sliders: list[w.FloatSlider] = []
         self.values = np.zeros(0)
         self._output_range = (0.0, 1.0)

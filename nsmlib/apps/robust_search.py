@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from typing import Any
@@ -124,10 +125,14 @@ def search(
     stop: threading.Event,
 ) -> RobustSearch:
     """Candidates, then their worst cases, with the options of
-    :meth:`~nsmlib.apps.robust.RobustDesignsApp.search_options`."""
-    from nsmlib.heuristics.adjoint import adjoint_designs
-    from nsmlib.robustness import worst_case
+    :meth:`~nsmlib.apps.robust.RobustDesignsApp.search_options`.
 
+    The candidates (:func:`candidate_rows`) are published to ``live`` at once, then each one's
+    worst case is certified in turn (:func:`certify_rows`); ``on_progress`` gets a
+    :class:`Progress` after the candidates and after every worst case.  A set ``stop`` ends the
+    search between (or during) worst cases: the rows left are marked ``stopped``
+    (:func:`close_rows`).
+    """
     t0 = time.perf_counter()
     events: list[Progress] = []
 
@@ -136,6 +141,39 @@ def search(
         ev = Progress(time.perf_counter() - t0, stage, done, len(live.rows))
         events.append(ev)
         on_progress(ev)
+
+    live.publish(candidate_rows(net, target, lo, up, opts, pool, stop))
+    search_s = time.perf_counter() - t0
+    emit("candidates")
+    certify_rows(net, target, lo, up, opts, live, pool, stop, emit)
+    status, rows = close_rows(live)
+    return RobustSearch(
+        status=status,
+        target=target,
+        eps=opts["eps"],
+        count=opts["count"],
+        time_limit=opts["time_limit"],
+        method=opts["method"],
+        rows=rows,
+        seconds=time.perf_counter() - t0,
+        search_seconds=search_s,
+        trace=events,
+    )
+
+
+def candidate_rows(
+    net: Any,
+    target: np.ndarray,
+    lo: np.ndarray,
+    up: np.ndarray,
+    opts: dict[str, Any],
+    pool: Any,
+    stop: threading.Event,
+) -> list[dict]:
+    """The neural adjoint's distinct candidates (:func:`~nsmlib.heuristics.adjoint.adjoint_designs`
+    on ``pool``, every start kept), one row each, sorted by nominal error: ``index``,
+    ``design``, ``objective``."""
+    from nsmlib.heuristics.adjoint import adjoint_designs
 
     found: Future = pool.submit(
         adjoint_designs,
@@ -153,17 +191,33 @@ def search(
     X, _ = found.result()  # the search honours stop itself
     nominal = _l1(net, X, target)
     order = np.argsort(nominal, kind="stable")
-    live.publish(
-        [
-            {"index": i, "design": X[k].copy(), "objective": float(nominal[k])}
-            for i, k in enumerate(order)
-        ]
-    )
-    search_s = time.perf_counter() - t0
-    emit("candidates")
+    return [
+        {"index": i, "design": X[k].copy(), "objective": float(nominal[k])}
+        for i, k in enumerate(order)
+    ]
+
+
+def certify_rows(
+    net: Any,
+    target: np.ndarray,
+    lo: np.ndarray,
+    up: np.ndarray,
+    opts: dict[str, Any],
+    live: Live,
+    pool: Any,
+    stop: threading.Event,
+    emit: Callable[[str], None],
+) -> None:
+    """Certify the worst case of each of ``live``'s rows in turn
+    (:func:`~nsmlib.robustness.worst_case` on ``pool``), updating the row and calling
+    ``emit("worst")`` (``emit("error")`` for a worst case that failed) as each one ends; return
+    when ``stop`` is set (a worst case that was running runs out in the pool, its result
+    dropped)."""
+    from nsmlib.robustness import worst_case
+
     for i, row in enumerate(list(live.rows)):
         if stop.is_set():
-            break
+            return
         live.stage, live.current = "worst", i
         job = pool.submit(
             worst_case,
@@ -181,7 +235,7 @@ def search(
         while not job.done() and not stop.wait(POLL_S):
             pass
         if not job.done():
-            break  # stopped: that worst case runs out in the pool, its result dropped
+            return  # stopped: that worst case runs out in the pool, its result dropped
         try:
             r = job.result()
         except Exception as exc:  # one failed worst case: say so, go on
@@ -199,6 +253,12 @@ def search(
             result=r,
         )
         emit("worst")
+
+
+def close_rows(live: Live) -> tuple[str, list[dict]]:
+    """Mark the rows whose worst case did not run ``stopped``; the search's status
+    (``interrupted`` where any did not run, else ``optimal`` where every worst case is
+    certified, else ``time_limit``) and the rows."""
     live.current = -1
     rows = live.snapshot()[1]
     pending = [i for i, r in enumerate(rows) if "bound" not in r and "status" not in r]
@@ -211,15 +271,4 @@ def search(
         status = "optimal"
     else:
         status = "time_limit"
-    return RobustSearch(
-        status=status,
-        target=target,
-        eps=opts["eps"],
-        count=opts["count"],
-        time_limit=opts["time_limit"],
-        method=opts["method"],
-        rows=rows,
-        seconds=time.perf_counter() - t0,
-        search_seconds=search_s,
-        trace=events,
-    )
+    return status, rows
