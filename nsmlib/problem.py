@@ -115,7 +115,7 @@ class InverseProblem:
         self.multi = raw.ndim == 2
         self.space = as_design_space(self.network, lower, upper, design, **constraints)
         self.lower, self.upper = self.space.lower, self.space.upper
-        self.methods = {**METHODS, **(methods or {})}
+        self.methods = METHODS.extended(methods)  # a copy, labels and descriptions kept
         self._bounds_spec = bounds
         self._bounds_budget = bounds_budget
         self._bounds: NetworkBounds | None = bounds if isinstance(bounds, NetworkBounds) else None

@@ -215,6 +215,20 @@ def test_an_added_reader_reads_and_is_offered_by_the_help_and_the_upload(tmp_pat
     assert ".weights" not in _help("invert", capsys)
 
 
+def test_a_problem_extends_a_copy_of_the_solve_methods() -> None:
+    from nsmlib.problem import InverseProblem
+
+    spec = surrogates.load("demo-peaks-2")
+    target = spec.network.forward(np.array([0.3, 0.6]))
+    problem = InverseProblem(
+        spec.network, target, spec.lower, spec.upper, methods={"enumerate2": enumerate2}
+    )
+    assert isinstance(problem.methods, Registry)
+    assert problem.methods.names() == [*METHODS.names(), "enumerate2"]
+    assert problem.methods.label("bab") == METHODS.label("bab")
+    assert "enumerate2" not in METHODS
+
+
 def test_the_worst_case_app_offers_the_worst_case_methods_by_their_labels() -> None:
     from nsmlib import robustness
     from nsmlib.apps.robust import METHODS as MENU
