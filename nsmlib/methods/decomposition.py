@@ -49,6 +49,8 @@ import time
 
 import numpy as np
 
+from nsmlib.bab import core as _core
+from nsmlib.design.snap import snap_boxes
 from nsmlib.errors import InputError
 from nsmlib.methods.answer import answer
 from nsmlib.methods.options import SolveClock, SolveOptions
@@ -59,7 +61,7 @@ from nsmlib.methods.subsets import (
     subset_layout,
     subset_space,
 )
-from nsmlib.result import InversionResult, TracePoint, relative_gap
+from nsmlib.result import Certificate, InversionResult, TracePoint, relative_gap
 
 DECOMPOSITION_MAX_SUBSETS = 20_000
 """``auto`` decomposes a selection problem of at most this many subsets."""
@@ -90,11 +92,11 @@ class _Bounder:
         self.net = array_net(network)
         self.T = np.asarray(targets, dtype=np.float64)
         self.origin, self.steps, self.rows = space.lower, space.steps, space.linear_rows()
-        self.boxes = 0
 
     def bound(self, lo: np.ndarray, up: np.ndarray, tj: np.ndarray, deadline: float = np.inf):
         r"""``(bound, lam, corner)`` of :math:`\min_{x \in [l, u]} \|F(x) - t^j\|_1` per box;
-        boxes not reached by ``deadline`` keep the bound 0 (valid, and the time limit holds)."""
+        boxes not reached by ``deadline`` keep the bound 0 (valid, and the time limit holds).
+        Called through the core's node-bound hook (:meth:`_Decomposition.bound`)."""
         from nsmlib.bab.objective import objective_bound
         from nsmlib.bounds.crown import layer_bounds
 
@@ -114,17 +116,12 @@ class _Bounder:
             vals.append(np.maximum(ob.value, 0.0))
             lams.append(ob.lam)
             corners.append(ob.corner)
-        self.boxes += len(lo)
         return np.concatenate(vals), np.concatenate(lams), np.concatenate(corners)
 
     def snap(self, X: np.ndarray, lo: np.ndarray, up: np.ndarray) -> np.ndarray:
-        """Points clipped into their boxes, gridded inputs on their grid."""
-        X = np.clip(X, lo, up)
-        g = self.steps > 0
-        if g.any():
-            k = np.round((X[:, g] - self.origin[g]) / self.steps[g])
-            X[:, g] = np.clip(self.origin[g] + k * self.steps[g], lo[:, g], up[:, g])
-        return X
+        """Points clipped into their boxes, gridded inputs on their grid
+        (:func:`~nsmlib.design.snap.snap_boxes`)."""
+        return snap_boxes(X, lo, up, self.origin, self.steps)
 
     def feasible(self, X: np.ndarray) -> np.ndarray:
         """Which points satisfy the space's linear rows (the box is the caller's)."""
@@ -160,8 +157,26 @@ def _unit_points(d: int, count: int, seed: int) -> np.ndarray:
 
 
 # -- the state of the decomposition --------------------------------------------------------
-class _Decomposition:
-    """Subsets, their per-target bounds and best points, the open boxes of the refinement."""
+class _Cells:
+    """A batch of (subset, target) boxes for the node-bound hook, which fills ``value``,
+    ``lam`` and ``corner``."""
+
+    def __init__(self, lo, up, j, deadline: float = np.inf) -> None:
+        self.lo, self.up, self.j, self.deadline = lo, up, j, deadline
+        self.value = self.lam = self.corner = None
+
+    def __len__(self) -> int:
+        return len(self.lo)
+
+
+class _Decomposition(_core.Search):
+    """Subsets, their per-target bounds and best points, the open boxes of the refinement.
+
+    The incumbent (its value and subset), the tolerance, the box count and the certificate's
+    gap are those of a :class:`~nsmlib.bab.core.BranchAndBound` (:attr:`core`), and every box
+    bound goes through its node-bound hook (:meth:`bound`); the open subsets are this state's
+    own vector (:attr:`state`), whose bounds rise in place as their boxes are refined, and
+    each wave takes them best bound first."""
 
     def __init__(self, problem, options: SolveOptions) -> None:
         self.problem, self.options, self.space = problem, options, problem.space
@@ -178,23 +193,50 @@ class _Decomposition:
         self.best = np.full((S, self.k), np.inf)  # per-target best values
         self.best_x = np.repeat(self.lo[:, None, :], self.k, axis=1)  # (S, k, n)
         self.state, self.bab_bound = np.full(S, OPEN), np.full(S, -np.inf)
-        self.incumbent, self.inc_subset = np.inf, -1
+        self.core = _core.BranchAndBound(
+            self, tol=_core.Tolerance(options.mip_gap, options.abs_gap), floor=0.0
+        )
         self.cells: dict[str, np.ndarray] = {}  # the open boxes of every (subset, target)
         self.dead = np.full((S, self.k), np.inf)  # least bound of the boxes dropped
-        self.nodes = self.cut_off = 0
+        self.nodes = self.cut_off = 0  # the subsets' branch-and-bound nodes; cut off there
         self.deadline = time.perf_counter() + float(options.time_limit)
 
     # -- bounds and incumbents ---------------------------------------------------------------
+    @property
+    def incumbent(self) -> float:
+        return self.core.incumbent.value
+
+    @property
+    def inc_subset(self) -> int:
+        """The incumbent's subset (``-1`` before the first)."""
+        return -1 if self.core.incumbent.x is None else int(self.core.incumbent.x)
+
+    @property
+    def boxes(self) -> int:
+        """Boxes bounded (the core's node count)."""
+        return self.core.nodes
+
     def tol(self) -> float:
-        """:math:`\\tau = \\max(\\epsilon_{abs}, \\epsilon_{rel} |f^\\star|)`."""
-        rel = self.options.mip_gap * abs(self.incumbent) if np.isfinite(self.incumbent) else 0.0
-        return max(self.options.abs_gap, rel)
+        """:math:`\\tau = \\max(\\epsilon_{abs}, \\epsilon_{rel} |f^\\star|)` (the core's)."""
+        return self.core.tau()
+
+    def bound_boxes(self, lo, up, j, deadline: float = np.inf):
+        """``(bound, lam, corner)`` per box, through the core's node-bound hook."""
+        cells = _Cells(lo, up, j, deadline)
+        self.core.bound_nodes(cells)
+        return cells.value, cells.lam, cells.corner
+
+    def bound(self, core, cells: _Cells) -> None:
+        """The node-bound hook: one batched pass of :class:`_Bounder` over the boxes."""
+        cells.value, cells.lam, cells.corner = self.bounder.bound(
+            cells.lo, cells.up, cells.j, cells.deadline
+        )
 
     def subset_bound(self) -> np.ndarray:
         """:math:`\\underline f(S)` per subset (the branch-and-bound's where it ran)."""
         return np.maximum(self.lb.sum(axis=1), self.bab_bound)
 
-    def bound(self) -> float:
+    def lower_bound(self) -> float:
         """The certified bound :math:`\\min(f^\\star, \\min_S \\underline f(S))`."""
         b = self.subset_bound().min() if len(self.subsets) else np.inf
         return max(float(min(b, self.incumbent)), 0.0)
@@ -214,8 +256,7 @@ class _Decomposition:
     def _update_incumbent(self) -> None:
         score = self.best.sum(axis=1)
         i = int(np.argmin(score))
-        if score[i] < self.incumbent - 1e-12:
-            self.incumbent, self.inc_subset = float(score[i]), i
+        self.core.offer(i, float(score[i]), eps=1e-12)
 
     def prune(self, state: int) -> int:
         """Mark open subsets whose bound reached :math:`f^\\star - \\tau`; returns how many."""
@@ -229,7 +270,7 @@ class _Decomposition:
         S, k = len(self.subsets), self.k
         s, j = np.repeat(np.arange(S), k), np.tile(np.arange(k), S)
         lo, up = self.lo[s], self.up[s]
-        val, lam, corner = self.bounder.bound(lo, up, j, self.deadline)
+        val, lam, corner = self.bound_boxes(lo, up, j, self.deadline)
         self.lb = val.reshape(S, k).copy()
         self.cells = {"s": s, "j": j, "lo": lo, "up": up, "bound": val, "lam": lam}
         self._sample()
@@ -281,7 +322,8 @@ class _Decomposition:
     def refine(self, until: float, report) -> int:
         """Refinement rounds until they stop paying (see the module); returns the rounds."""
         rounds = 0
-        while time.perf_counter() < until and not self.options.stopped:
+        rule = _core.StopRule(deadline=until, stop=self.options.stop)
+        while not rule.reason(0):
             open_before = int((self.state == OPEN).sum())
             if open_before <= 1 or not self._drop_cells():
                 break
@@ -325,7 +367,7 @@ class _Decomposition:
         up[rows, dims[take]] = left_up[take]
         lo[m + rows, dims[take]] = right_lo[take]
         s, j = c["s"][idx], c["j"][idx]
-        val, lam, corner = self.bounder.bound(lo, up, j)
+        val, lam, corner = self.bound_boxes(lo, up, j)
         val = np.maximum(val, c["bound"][idx])
         kids = {"s": s, "j": j, "lo": lo, "up": up, "bound": val, "lam": lam}
         self.cells = c = {key: np.concatenate([c[key][rest], kids[key]]) for key in c}
@@ -420,11 +462,10 @@ def _waves(dec: _Decomposition, clock: SolveClock, client, report) -> str:
         queue = np.flatnonzero(dec.state == OPEN)
         if not queue.size:
             return ""
-        if options.stopped:
-            return "stopped"
+        why = _core.StopRule(deadline=clock.deadline - 0.05, stop=options.stop).reason(0)
+        if why:
+            return why
         left = clock.remaining()
-        if left <= 0.05:
-            return "time limit"
         queue = queue[np.lexsort((dec.best[queue].sum(axis=1), dec.subset_bound()[queue]))]
         seconds = min(left, max(SUBSET_MIN_SECONDS, SUBSET_SHARE * left))
         cutoff = dec.incumbent - dec.tol()
@@ -489,13 +530,10 @@ def solve_decomposition(
 def _decompose(problem, options, clock, client) -> InversionResult:
     dec = _Decomposition(problem, options)
     dec.deadline = min(dec.deadline, clock.deadline)  # the solve's one deadline
-    last = [np.inf, -np.inf]
+    trace = _core.Trace(eps=1e-12, clock=clock.elapsed, emit=clock.emit)
 
     def report(source: str) -> None:  # a trace point whenever incumbent or bound improves
-        inc, bnd = dec.incumbent, dec.bound()
-        if inc < last[0] - 1e-12 or bnd > last[1] + 1e-12:
-            last[0], last[1] = min(inc, last[0]), max(bnd, last[1])
-            clock.emit(TracePoint(clock.elapsed(), inc, bnd, source, dec.bounder.boxes + dec.nodes))
+        trace.record(dec.incumbent, dec.lower_bound(), dec.boxes + dec.nodes, source)
 
     dec.root()
     dec.prune(ROOT)
@@ -512,11 +550,11 @@ def _answer(dec: _Decomposition, clock, reason: str, rounds: int) -> InversionRe
 
     problem, options = dec.problem, dec.options
     xs = None if dec.inc_subset < 0 else dec.best_x[dec.inc_subset].copy()
-    bound = dec.bound()
+    bound = dec.lower_bound()
     if xs is None and np.isinf(dec.subset_bound()).all():  # every B_S proven empty
         status, bound = "infeasible", np.inf
     else:
-        gap = relative_gap(dec.incumbent, bound, options.abs_gap)
+        gap = Certificate.gap_of(dec.incumbent, bound, options.abs_gap)
         status = "optimal" if gap <= max(options.mip_gap, 1e-9) * 1.0001 else "time_limit"
         if status != "optimal" and reason == "stopped":
             status = "interrupted"
@@ -536,5 +574,5 @@ def _answer(dec: _Decomposition, clock, reason: str, rounds: int) -> InversionRe
     return answer(
         problem, clock, status, xs, bound, "decomposition", message, own=own,
         abs_gap=options.abs_gap, binaries=0, unstable=unstable.unstable_per_layer(),
-        bounds_method="crown", nodes=dec.bounder.boxes + dec.nodes,
+        bounds_method="crown", nodes=dec.boxes + dec.nodes,
     )  # fmt: skip
