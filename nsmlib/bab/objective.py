@@ -208,13 +208,34 @@ def objective_bound(
         val, lam_mu = _with_rows(lam, (s * (net.b[0] - t)).sum(-1), xl, xu, rows)
         return ObjectiveBound(val, s, lam, np.where(lam_mu >= 0, xl, xu), [])
     n_relu = net.num_layers - 1
+    s, alphas, split = _start(bounds, n_relu, s0, alpha0, phases, beta0)
+    fixed = _fixed_relaxation(bounds, n_relu - 1)
+    params = [s] + (alphas if optimise_alpha else []) + ([] if split is None else split[1])
+    adam = _Adam(params, lr)
+    best = _Best(hidden)
+    for it in range(steps + 1):
+        grad_on = it < steps
+        val, lam, lam_mu, grads, hid = _final_pass(
+            net, s, alphas, fixed, t, xl, xu, rows, grad_on, split
+        )
+        best.update(val, s, lam, lam_mu, alphas, hid, None if split is None else split[1])
+        if not grad_on:
+            break
+        g_s, g_alpha, g_beta = grads
+        adam.ascend([g_s] + (g_alpha if optimise_alpha else []) + g_beta)
+        _project(s, alphas, split)
+    return best.result(xl, xu, alphas, split)
+
+
+def _start(bounds: LayerBounds, n_relu: int, s0, alpha0, phases, beta0):
+    """The ascent's starting point: ``(s, alphas, split)``, ``split`` the fixed phases and
+    their multipliers ``(phases, betas)`` (``None`` without fixed phases)."""
     lows, ups = bounds.lower[:n_relu], bounds.upper[:n_relu]
     s = np.clip(np.asarray(s0, dtype=DTYPE), -1.0, 1.0)
     if alpha0 is None:
         alphas = [(up > -lo).astype(DTYPE) for lo, up in zip(lows, ups, strict=True)]
     else:
         alphas = [np.clip(np.asarray(a, dtype=DTYPE), 0.0, 1.0) for a in alpha0]
-    fixed = _fixed_relaxation(bounds, n_relu - 1)
     split = None
     if phases is not None and any(p.any() for p in phases):
         ph = [np.asarray(p, dtype=DTYPE) for p in phases]
@@ -225,47 +246,53 @@ def objective_bound(
                 np.where(p != 0, np.maximum(b, 0.0), 0.0) for p, b in zip(ph, beta0, strict=True)
             ]
         split = (ph, betas)
-    params = [s] + (alphas if optimise_alpha else []) + ([] if split is None else split[1])
-    adam = _Adam(params, lr)
-    best_val = best_s = best_lam = best_mu = None
-    best_alpha = alphas
-    best_beta = None if split is None else split[1]
-    best_hidden = None
-    for it in range(steps + 1):
-        grad_on = it < steps
-        val, lam, lam_mu, grads, hid = _final_pass(
-            net, s, alphas, fixed, t, xl, xu, rows, grad_on, split
-        )
-        if best_val is None:
-            best_val, best_s, best_lam, best_mu = val, s.copy(), lam, lam_mu
-            best_alpha = [a.copy() for a in alphas]
-            best_hidden = hid if hidden else None
-            if split is not None:
-                best_beta = [b.copy() for b in split[1]]
-        else:
-            better = val > best_val
-            best_val = np.where(better, val, best_val)
-            col = better[:, None]
-            best_s = np.where(col, s, best_s)
-            best_lam = np.where(col, lam, best_lam)
-            best_mu = np.where(col, lam_mu, best_mu)
-            best_alpha = [np.where(col, a, ba) for a, ba in zip(alphas, best_alpha, strict=True)]
-            if hidden:
-                best_hidden = [np.where(col, h, bh) for h, bh in zip(hid, best_hidden, strict=True)]
-            if split is not None:
-                best_beta = [
-                    np.where(col, b, bb) for b, bb in zip(split[1], best_beta, strict=True)
-                ]
-        if not grad_on:
-            break
-        g_s, g_alpha, g_beta = grads
-        adam.ascend([g_s] + (g_alpha if optimise_alpha else []) + g_beta)
-        np.clip(s, -1.0, 1.0, out=s)
-        for a in alphas:
-            np.clip(a, 0.0, 1.0, out=a)
-        if split is not None:
-            for b, p in zip(split[1], split[0], strict=True):
-                np.maximum(b, 0.0, out=b)
-                b[p == 0] = 0.0
-    corner = np.where(best_mu >= 0, xl, xu)
-    return ObjectiveBound(best_val, best_s, best_lam, corner, best_alpha, best_beta, best_hidden)
+    return s, alphas, split
+
+
+def _project(s: np.ndarray, alphas: list, split) -> None:
+    r"""Back onto :math:`[-1, 1]^K \times [0, 1]^m` (and :math:`\beta \ge 0`, zero where no
+    phase is fixed), in place."""
+    np.clip(s, -1.0, 1.0, out=s)
+    for a in alphas:
+        np.clip(a, 0.0, 1.0, out=a)
+    if split is not None:
+        for b, p in zip(split[1], split[0], strict=True):
+            np.maximum(b, 0.0, out=b)
+            b[p == 0] = 0.0
+
+
+class _Best:
+    """The best iterate per box so far (every iterate is a valid bound)."""
+
+    def __init__(self, hidden: bool) -> None:
+        self.hidden = hidden
+        self.val = self.s = self.lam = self.mu = None
+        self.alpha: list | None = None
+        self.beta: list | None = None
+        self.hid: list | None = None
+
+    def update(self, val, s, lam, lam_mu, alphas, hid, betas) -> None:
+        if self.val is None:
+            self.val, self.s, self.lam, self.mu = val, s.copy(), lam, lam_mu
+            self.alpha = [a.copy() for a in alphas]
+            self.hid = hid if self.hidden else None
+            if betas is not None:
+                self.beta = [b.copy() for b in betas]
+            return
+        better = val > self.val
+        self.val = np.where(better, val, self.val)
+        col = better[:, None]
+        self.s = np.where(col, s, self.s)
+        self.lam = np.where(col, lam, self.lam)
+        self.mu = np.where(col, lam_mu, self.mu)
+        self.alpha = [np.where(col, a, ba) for a, ba in zip(alphas, self.alpha, strict=True)]
+        if self.hidden:
+            self.hid = [np.where(col, h, bh) for h, bh in zip(hid, self.hid, strict=True)]
+        if betas is not None:
+            self.beta = [np.where(col, b, bb) for b, bb in zip(betas, self.beta, strict=True)]
+
+    def result(self, xl, xu, alphas, split) -> ObjectiveBound:
+        corner = np.where(self.mu >= 0, xl, xu)
+        alpha = alphas if self.alpha is None else self.alpha
+        beta = None if split is None else (split[1] if self.beta is None else self.beta)
+        return ObjectiveBound(self.val, self.s, self.lam, corner, alpha, beta, self.hid)
