@@ -35,7 +35,7 @@ exclude_patterns = ["_build"]
 html_theme = "alabaster"
 html_title = "nsmlib API reference"
 html_static_path: list[str] = []
-# the pages are self-contained: no search index fetched from anywhere, no source copies
+# the pages carry no copies of their reST sources
 html_copy_source = False
 html_show_sourcelink = False
 
@@ -44,7 +44,9 @@ html_show_sourcelink = False
 # ``members`` here would also pull in names that a ``:members: a, b`` list leaves out
 autodoc_default_options = {"member-order": "bysource"}
 autodoc_typehints = "signature"
-autodoc_typehints_format = "short"
+# fully qualified: in "short" form a dataclass field typed ``np.ndarray | None`` shows as
+# ``~numpy.ndarray | None`` (the tilde is parsed as an operator, not as the short-name mark)
+autodoc_typehints_format = "fully-qualified"
 autodoc_preserve_defaults = True
 
 # numpydoc: the classes' methods are documented by autodoc itself (no autosummary tables of

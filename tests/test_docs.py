@@ -46,6 +46,9 @@ def test_the_reference_documents_compute_bounds(site) -> None:
         assert part in text
     assert "NetworkBounds" in text  # the return annotation
     assert 'id="nsmlib.bounds.crown.crown_bounds"' in page  # a submodule's own section
+    result = (site / "problem.html").read_text(encoding="utf-8")
+    assert 'id="nsmlib.result.InversionResult"' in result
+    assert '<span class="pre">~' not in result  # annotations without a stray short-name mark
 
 
 @pytest.mark.slow
