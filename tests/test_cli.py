@@ -169,6 +169,7 @@ def test_surrogates_listing():
     )
 
 
+@pytest.mark.slow
 def test_select_grid_sum_and_several_targets(model_files, tmp_path):
     d, net, t = model_files
     T = np.vstack([t, net.forward([0.9, 0.1, 0.4])])
@@ -217,6 +218,7 @@ def test_infeasible_sum_is_reported(model_files):
     assert "Traceback" not in p.stderr and "out of reach" in p.stderr
 
 
+@pytest.mark.slow
 def test_invert_hybrid_traces_adjoint_incumbents():
     from nsmlib.surrogates import load
 

@@ -180,6 +180,7 @@ def _shallow():
     return read_network(SHALLOW_NET), s.lower, s.upper
 
 
+@pytest.mark.slow
 def test_auto_hands_over_from_the_branch_and_bound_to_the_milp():
     """A shallow 8-input net where input splitting stalls (measured: 18,000 nodes, gap 9 % in
     6 s) and HiGHS certifies in seconds: ``auto`` gives the search half the time, then the MILP

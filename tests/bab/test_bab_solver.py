@@ -180,6 +180,7 @@ def test_start_design_and_helper():
     assert res.objective == pytest.approx(ref.objective, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_spectral_4ink_gray_certified(solve_options):
     from nsmlib.surrogates import load
 
@@ -225,6 +226,7 @@ def test_injected_designs_become_incumbents_and_are_traced():
     assert first.incumbent < 1e-9
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_relu_splits_certify_a_wide_input_net_like_the_milp(seed, solve_options):
     """12 inputs: ``auto`` splits ReLUs (beyond 8 free inputs); the certificate matches the

@@ -42,6 +42,7 @@ def test_exact_milp_bounds_are_attained_on_a_tiny_net():
     np.testing.assert_allclose(pre.max(axis=0)[uns], b.upper[1][uns], atol=2e-2)
 
 
+@pytest.mark.slow
 def test_design_constraints_tighten_bounds_and_stay_sound_on_feasible_designs():
     net = random_mlp([4, 12, 12, 12, 2], seed=8)
     space = DesignSpace.create(4, 0, 1, total=1.0)
@@ -99,6 +100,7 @@ def test_inverse_problem_gives_milp_bounds_a_share_of_the_time_limit():
     assert r.seconds <= 4.0 + 2.5
 
 
+@pytest.mark.slow
 def test_a_start_from_lp_bounds_gives_the_same_bounds_without_the_lp_stage():
     # small enough that every MILP finishes within its t_max however busy the machine: the
     # bounds are then exact, and the same from either start

@@ -18,6 +18,7 @@ def peaks():
     return s, s.network.forward(x[None])[0]
 
 
+@pytest.mark.slow
 def test_injected_adjoint_design_becomes_the_incumbent_and_is_certified(peaks):
     """HiGHS alone finds no design within 1 % of this reachable target in 20 s (measured:
     4.5 at 20 s); the hybrid's polished adjoint design is exact, so the gap closes at once.
@@ -44,6 +45,7 @@ def test_injected_adjoint_design_becomes_the_incumbent_and_is_certified(peaks):
     )
 
 
+@pytest.mark.slow
 def test_hybrid_certifies_the_same_optimum_as_the_milp_alone():
     net = random_mlp([3, 24, 24, 6], seed=4)
     t = net.forward(np.full((1, 3), 0.3))[0] + 0.3  # unreachable: optimum > 0
@@ -54,6 +56,7 @@ def test_hybrid_certifies_the_same_optimum_as_the_milp_alone():
     assert hybrid.bound <= alone.objective + 1e-6
 
 
+@pytest.mark.slow
 def test_hybrid_respects_grids(peaks):
     s, t = peaks
     problem = InverseProblem(s.network, t, s.lower, s.upper, grid=20, bounds="ibp")
@@ -68,6 +71,7 @@ def test_hybrid_refuses_the_pyomo_path(peaks):
         problem.solve(time_limit=5, path="pyomo", hybrid=True)
 
 
+@pytest.mark.slow
 def test_adjoint_stream_sends_polished_designs_and_stops(peaks):
     s, t = peaks
     problem = InverseProblem(s.network, t, s.lower, s.upper)

@@ -80,6 +80,7 @@ def test_cross_section_is_efficiency_times_area() -> None:
     np.testing.assert_allclose(ns.cross_section(t, WL), q * np.pi * t.sum() ** 2, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_on_a_dask_client_matches_serial() -> None:
     from nsmlib.scaleout import client_for
 

@@ -46,6 +46,7 @@ def _batch(d, out, *extra, timeout=300):
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_invert_many_on_a_client_equals_the_serial_solves(problem, client):
     _, net, targets = problem
     serial = _serial(net, targets, method="milp")
@@ -57,6 +58,7 @@ def test_invert_many_on_a_client_equals_the_serial_solves(problem, client):
     np.testing.assert_allclose([r.target for r in remote], targets)  # in order
 
 
+@pytest.mark.slow
 def test_batch_against_a_separately_started_scheduler(problem, dask_cluster, tmp_path):
     d, net, targets = problem
     out = tmp_path / "rows.jsonl"
@@ -76,6 +78,7 @@ def test_batch_against_a_separately_started_scheduler(problem, dask_cluster, tmp
         )
 
 
+@pytest.mark.slow
 def test_a_resumed_batch_skips_the_done_rows(problem, dask_cluster, tmp_path):
     d, _, targets = problem
     out = tmp_path / "rows.jsonl"
@@ -91,6 +94,7 @@ def test_a_resumed_batch_skips_the_done_rows(problem, dask_cluster, tmp_path):
     assert out.read_text().splitlines()[:2] == kept
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_batch_costs_no_row(fresh_cluster, tmp_path):
     """Eight targets of a few seconds each on two workers; one worker is SIGKILLed after the
     first row lands, and Dask runs its task again on the other."""

@@ -117,6 +117,7 @@ def test_a_results_file_held_by_another_batch_is_refused_before_any_cluster(nets
     assert out.read_text() == '{"index": 0, "status": "optimal"}\n'  # nothing truncated
 
 
+@pytest.mark.slow
 def test_two_batches_on_one_file_write_every_index_once(nets, tmp_path):
     out = tmp_path / "rows.jsonl"
     first = subprocess.Popen(
@@ -139,6 +140,7 @@ def test_two_batches_on_one_file_write_every_index_once(nets, tmp_path):
     assert _lines(out) == SLOW_ROWS
 
 
+@pytest.mark.slow
 def test_resume_solves_unreadable_lines_again(nets, tmp_path):
     out = tmp_path / "rows.jsonl"
     p = _run(_cmd(nets, "fast", out))
@@ -171,6 +173,7 @@ def test_resume_solves_unreadable_lines_again(nets, tmp_path):
     assert "dashboard" not in again.stderr
 
 
+@pytest.mark.slow
 def test_sigint_keeps_every_line_and_the_batch_resumes(nets, tmp_path):
     out = tmp_path / "rows.jsonl"
     proc = subprocess.Popen(
