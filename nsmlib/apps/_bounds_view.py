@@ -20,8 +20,8 @@ from typing import Any
 
 import ipywidgets as w
 
-from nsmlib.apps._presets import sample_designs
-from nsmlib.apps._settings import _row
+from nsmlib.apps.presets import sample_designs
+from nsmlib.apps.settings import row_layout
 from nsmlib.bounds import BOUND_METHODS
 
 #: the method picked when the view is built
@@ -85,7 +85,7 @@ class BoundsView:
         self.chart: Any = None  # built on first use (plotly is slow to import)
         self.box = w.VBox([], layout=w.Layout(margin="4px 0 0 0"))
         self.box.add_class("nsm-stability")
-        self.row = w.HBox([self.toggle], layout=_row())
+        self.row = w.HBox([self.toggle], layout=row_layout())
 
     @property
     def method(self) -> str:
