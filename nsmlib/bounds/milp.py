@@ -163,58 +163,27 @@ def milp_bounds(
         base = lp_bounds(network, lower, upper, time_budget=time_budget, stop=stop)
     else:
         base = _checked_start(network, lower, upper, start)
-
-    def budget_left() -> float:
-        if stop is not None and stop.is_set():
-            return 0.0
-        return np.inf if time_budget is None else time_budget - (time.perf_counter() - t0)
-
+    budget = _Budget(t0, time_budget, stop)
     lows = [x.copy() for x in base.lower]
     ups = [x.copy() for x in base.upper]
     solved = optimal = 0
     complete = base.info.get("complete", True)
-    bar = None
-    try:
-        for l in range(1, len(network.layers) - 1):
-            intersect_layer(network, lows, ups, l)
-            uns = np.flatnonzero((lows[l] < 0) & (ups[l] > 0))
-            if uns.size == 0:
-                continue
-            if budget_left() <= MIN_SOLVE:
-                complete = False
-                break
-            current = NetworkBounds(lows, ups, base.input_lower, base.input_upper)
-            model, M, c = _tighten_layer_milp(network, current, space, l)
-            tasks = []
-            for j in uns:
-                row = M.getrow(j)
-                tasks.append((int(j), (row.indices, row.data), float(c[j])))
-            if progress:
-                from tqdm.auto import tqdm
-
-                bar = tqdm(total=len(tasks), desc=f"MILP bounds, layer {l}", leave=False)
-            deadline = np.inf if time_budget is None else time.time() + budget_left()
-            shared = {"model": model, "t_max": t_max, "deadline": deadline}
-            if client is None and stop is not None:  # an Event stays in this process
-                shared["stop"] = stop
-            for _, (j, lo_new, up_new, opt) in run_tasks(_solve_neuron, tasks, client, shared):
-                solved += 1
-                optimal += int(opt)
-                if np.isfinite(lo_new):
-                    lows[l][j] = max(lows[l][j], lo_new - SAFETY * (1 + abs(lo_new)))
-                if np.isfinite(up_new):
-                    ups[l][j] = min(ups[l][j], up_new + SAFETY * (1 + abs(up_new)))
-                if bar is not None:
-                    bar.update(1)
-            if bar is not None:
-                bar.close()
-                bar = None
-            if budget_left() <= MIN_SOLVE:  # later neurons were skipped: the budget is spent
-                complete = False
-                break
-    finally:
-        if bar is not None:
-            bar.close()
+    for l in range(1, len(network.layers) - 1):
+        intersect_layer(network, lows, ups, l)
+        uns = np.flatnonzero((lows[l] < 0) & (ups[l] > 0))
+        if uns.size == 0:
+            continue
+        if budget.left() <= MIN_SOLVE:
+            complete = False
+            break
+        n_solved, n_optimal = _tighten_layer_by_milp(
+            network, lows, ups, base, space, l, uns, t_max, client, budget, progress
+        )
+        solved += n_solved
+        optimal += n_optimal
+        if budget.left() <= MIN_SOLVE:  # later neurons were skipped: the budget is spent
+            complete = False
+            break
     for l in range(1, len(network.layers)):
         intersect_layer(network, lows, ups, l)
     info = dict(base.info)
@@ -228,3 +197,69 @@ def milp_bounds(
         seconds=time.perf_counter() - t0,
         info=info,
     )
+
+
+class _Budget:
+    """What is left of ``time_budget`` seconds from ``t0`` (infinite without a budget, 0 once
+    ``stop`` is set)."""
+
+    def __init__(self, t0: float, time_budget: float | None, stop) -> None:
+        self.t0 = t0
+        self.time_budget = time_budget
+        self.stop = stop
+
+    def left(self) -> float:
+        if self.stop is not None and self.stop.is_set():
+            return 0.0
+        if self.time_budget is None:
+            return np.inf
+        return self.time_budget - (time.perf_counter() - self.t0)
+
+
+def _tighten_layer_by_milp(
+    network,
+    lows: list[np.ndarray],
+    ups: list[np.ndarray],
+    base: NetworkBounds,
+    space,
+    l: int,
+    uns: np.ndarray,
+    t_max: float,
+    client,
+    budget: _Budget,
+    progress: bool,
+) -> tuple[int, int]:
+    """Tighten the neurons ``uns`` of layer ``l`` in ``lows`` and ``ups`` (in place), by a min
+    and a max MILP each over the layers before it and the design rows (:func:`_solve_neuron`,
+    one task each with a ``client``), none past the budget: ``(neurons solved, neurons solved
+    to optimality on both sides)``.  ``base`` gives the input box."""
+    current = NetworkBounds(lows, ups, base.input_lower, base.input_upper)
+    model, M, c = _tighten_layer_milp(network, current, space, l)
+    tasks = []
+    for j in uns:
+        row = M.getrow(j)
+        tasks.append((int(j), (row.indices, row.data), float(c[j])))
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(tasks), desc=f"MILP bounds, layer {l}", leave=False)
+    deadline = np.inf if budget.time_budget is None else time.time() + budget.left()
+    shared = {"model": model, "t_max": t_max, "deadline": deadline}
+    if client is None and budget.stop is not None:  # an Event stays in this process
+        shared["stop"] = budget.stop
+    solved = optimal = 0
+    try:
+        for _, (j, lo_new, up_new, opt) in run_tasks(_solve_neuron, tasks, client, shared):
+            solved += 1
+            optimal += int(opt)
+            if np.isfinite(lo_new):
+                lows[l][j] = max(lows[l][j], lo_new - SAFETY * (1 + abs(lo_new)))
+            if np.isfinite(up_new):
+                ups[l][j] = min(ups[l][j], up_new + SAFETY * (1 + abs(up_new)))
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return solved, optimal
