@@ -67,6 +67,12 @@ subset of inputs at a time instead.
 is the same input-splitting search maximising :math:`\|F(x) - t\|_1` over a box, for
 :func:`nsmlib.robustness.worst_case`.
 
+**One core.** The four searches (input splitting here, :func:`worst_bab`, the phase search
+and :mod:`nsmlib.methods.decomposition`) keep their frontier, incumbent, tolerance, stop rule
+and trace in :class:`nsmlib.bab.core.BranchAndBound` and supply only their node bound (one
+hook, :meth:`nsmlib.bab.core.Search.bound`), branching and candidate step; every answer is a
+:class:`nsmlib.result.Certificate`.
+
 **For teaching.** :mod:`nsmlib.bab.phases` is the paper's branching on the binaries alone: each
 node fixes some phases :math:`z` and is bounded by the LP relaxation of the big-M MILP, a small
 readable search that notebook 14 draws beside the input splitting above.
@@ -74,12 +80,19 @@ readable search that notebook 14 draws beside the input splitting above.
 
 from __future__ import annotations
 
-from nsmlib.bab.solver import BabResult, UnsupportedByBab, branch_and_bound, solve_box
+from nsmlib.bab.solver import (
+    BabResult,
+    BabSettings,
+    UnsupportedByBab,
+    branch_and_bound,
+    solve_box,
+)
 from nsmlib.bab.tree import Node, Tree
 from nsmlib.bab.worst import WorstResult, worst_bab
 
 __all__ = [
     "BabResult",
+    "BabSettings",
     "Node",
     "Tree",
     "UnsupportedByBab",

@@ -191,3 +191,24 @@ def test_certificate_base_keeps_the_positional_order_of_its_subclasses():
         @certificate
         class Missing(Certificate):
             status: str
+
+
+def test_branch_and_bound_takes_its_settings_as_one_object():
+    from nsmlib.bab import BabSettings, branch_and_bound
+    from nsmlib.design import DesignSpace
+    from nsmlib.errors import InputError
+    from nsmlib.network import random_mlp
+
+    net = random_mlp([3, 8, 2], seed=0)
+    t = net.forward(np.full(3, 0.4)) + 0.05
+    space = DesignSpace.create(3, 0.0, 1.0)
+    kw = dict(time_limit=1e4, max_nodes=30, batch=4, samples=16)
+    by_keywords = branch_and_bound(net, t, space, **kw)
+    by_settings = branch_and_bound(net, t, space, settings=BabSettings(**kw))
+    for name in CERTIFICATE_FIELDS[1:4] + ("nodes",):
+        assert getattr(by_settings, name) == getattr(by_keywords, name)
+    assert by_settings.status == by_keywords.status
+    with pytest.raises(InputError, match="not both"):
+        branch_and_bound(net, t, space, batch=8, settings=BabSettings())
+    with pytest.raises(InputError, match="split"):
+        branch_and_bound(net, t, space, settings=BabSettings(split="sideways"))
