@@ -37,12 +37,12 @@ from nsmlib.errors import DimensionError, InputError
 from nsmlib.heuristics.gradient import gradient_search
 from nsmlib.heuristics.polish import polish
 from nsmlib.heuristics.start import design_rows, repair_designs, starting_designs
-from nsmlib.shipped import read_network
 from nsmlib.methods import BAB_MAX_INPUTS, BAB_SHARE, METHODS, SolveClock, SolveOptions
 from nsmlib.methods.answer import infeasible
 from nsmlib.methods.enumeration import grid_size
 from nsmlib.methods.interrupt import sigint_stops
 from nsmlib.result import ABS_GAP, InversionResult, TracePoint
+from nsmlib.shipped import read_network
 
 SAMPLED_STARTS = 256
 """Seeded uniform designs whose best is the start of a target that the gradient start had no
@@ -119,7 +119,6 @@ class InverseProblem:
         self._bounds_spec = bounds
         self._bounds_budget = bounds_budget
         self._bounds: NetworkBounds | None = bounds if isinstance(bounds, NetworkBounds) else None
-        self.live_tree = None  # the branch-and-bound's tree while (and after) it runs
         self._milp: InverseMilp | None = None
         self._model = None
 
@@ -135,14 +134,20 @@ class InverseProblem:
         return self.bounds_within()
 
     def bounds_within(
-        self, seconds: float | None = None, stop: threading.Event | None = None
+        self,
+        seconds: float | None = None,
+        stop: threading.Event | None = None,
+        default_budget: float | None = None,
     ) -> NetworkBounds:
         """:attr:`bounds`, computed (on first use) within ``seconds`` at most: a time-budgeted
         method (``auto``, ``lp``, ``milp``) gets the smaller of its budget and ``seconds``, and
-        stops early once ``stop`` is set (the neurons left keep sound looser bounds)."""
+        stops early once ``stop`` is set (the neurons left keep sound looser bounds).  Its
+        budget is the problem's ``bounds_budget``, or ``default_budget`` when the problem was
+        built without one (a solve passes its clock's ``bounds`` stage,
+        :mod:`nsmlib.methods.budget`)."""
         if self._bounds is None:
             opts = {}
-            budget = self._bounds_budget
+            budget = self._bounds_budget if self._bounds_budget is not None else default_budget
             if seconds is not None:
                 budget = max(0.0, seconds) if budget is None else min(budget, max(0.0, seconds))
             if self._bounds_spec in ("auto", "lp", "milp"):
@@ -160,11 +165,6 @@ class InverseProblem:
     def bounds_pending(self) -> bool:
         """Whether the bounds are still to be computed by a time-budgeted method."""
         return self._bounds is None and self._bounds_spec in ("auto", "lp", "milp")
-
-    def bounds_budget_default(self, seconds: float) -> None:
-        """Give LP tightening ``seconds`` unless the problem was built with a budget."""
-        if self._bounds_budget is None:
-            self._bounds_budget = seconds
 
     @property
     def milp(self) -> InverseMilp:
@@ -392,7 +392,7 @@ class InverseProblem:
             )
         clock = SolveClock(options)
         try:
-            self.space.check_feasible(time_limit=min(10.0, 0.2 * options.time_limit))
+            self.space.check_feasible(time_limit=clock.budget.seconds("feasibility"))
         except InfeasibleDesignError as exc:
             return infeasible(self, clock, exc, options.method)
         own_stop = options.stop is None

@@ -28,26 +28,50 @@ r"""The method ``auto``: which exact method answers, stated once.
    time and it certifies where HiGHS stays at 85-99 % gap (``benchmarks/combinatorial.py``), so
    a problem taken by the grid limit gives the search the whole time limit, with no handover.
 4. Else the **MILP** (:mod:`nsmlib.methods.milp`).
+
+The **worst case** of a design (a :class:`~nsmlib.methods.worst.WorstCaseProblem`,
+``kind="worst"``) follows the same rule, rules 3 and 4: when at most :data:`BAB_MAX_INPUTS`
+inputs are free in the perturbation box, the branch-and-bound for :data:`BAB_SHARE` of the
+time left, then the MILP from its worst design for the rest, the smaller upper bound
+certifying (``bab+milp``); with more free inputs, the MILP alone.  On the authors' photonic net
+(4 inputs, 201 outputs) the search certified all 15 cases of :math:`\epsilon = 0.02 \dots
+0.08` in at most 4.3 s on two cores, where the MILP certified only :math:`\epsilon = 0.02` (in
+11 to 24 s) within 30 s (``benchmarks/results/robustness-2026-12-15.md``).
+
+Every share of the time named here is a stage of :mod:`nsmlib.methods.budget`.
 """
 
 from __future__ import annotations
 
 from nsmlib.methods.bab import bab_for, unsupported
+from nsmlib.methods.budget import BAB_SHARE, STALL_SECONDS, STALL_SHARE
 from nsmlib.methods.decomposition import DECOMPOSITION_MAX_SUBSETS, solve_decomposition
 from nsmlib.methods.enumeration import ENUMERATION_LIMIT, solve_enumeration
+from nsmlib.methods.kinds import INVERSE, WORST, kind_of, solves
 from nsmlib.methods.milp import milp_from, solve_milp
 from nsmlib.methods.options import SolveClock, SolveOptions
 from nsmlib.methods.subsets import count_subsets, subset_inputs
 from nsmlib.result import InversionResult, TracePoint, relative_gap
+
+__all__ = [
+    "BAB_ALONE_NEURONS",
+    "BAB_MAX_GRID_INPUTS",
+    "BAB_MAX_INPUTS",
+    "BAB_SHARE",
+    "DEEP_LAYERS",
+    "HANDOVER_MIN",
+    "STALL_SECONDS",
+    "STALL_SHARE",
+    "choose",
+    "free_inputs",
+    "solve_auto",
+]
 
 BAB_MAX_INPUTS = 8
 """``auto`` picks the branch-and-bound when at most this many inputs are free."""
 BAB_MAX_GRID_INPUTS = 12
 """``auto`` picks the branch-and-bound when at most this many inputs are free and all of them
 are on grids (the lattice descent and exact leaves make the search strong there)."""
-BAB_SHARE = 0.5
-"""Under ``auto``, the branch-and-bound gets this share of the time limit; if it has not
-certified by then, the MILP continues from its design and the better bound certifies."""
 DEEP_LAYERS = 3
 """Under ``auto``, a net with at least this many hidden layers keeps the branch-and-bound for
 the whole time limit unless it stalls (its bound still 0 at the stall time): the big-M
@@ -57,14 +81,6 @@ retrained with one recipe): ``scaling-depth-6``'s gray target, certified by the 
 11 s, stayed at 15 % gap under the half-and-half portfolio; a one-layer net (8 -> [100] -> 31,
 kept as ``tests/data/shallow-8-100-31.onnx``) where the search's bound crawls is certified by
 HiGHS in seconds."""
-STALL_SECONDS, STALL_SHARE = 3.0, 0.1
-"""Under ``auto``, a branch-and-bound whose bound is still 0 after ``max(STALL_SECONDS,
-STALL_SHARE * time_limit)`` hands over to the MILP at once, before :data:`BAB_SHARE`.  On the
-benchmark suite every search that went on to certify had a positive bound within 1.9 s, while on
-that one-layer net an unreachable target kept the search at 0 for 14 s where HiGHS certifies it
-in 0.5 s."""
-
-
 BAB_ALONE_NEURONS = 20_000
 """Under ``auto``, a matrix of targets whose MILP would hold more ReLUs than this (targets times
 hidden neurons: one network copy per target) keeps the branch-and-bound for the whole time
@@ -89,7 +105,10 @@ def free_inputs(space) -> tuple[int, bool]:
 
 def choose(problem, options: SolveOptions) -> str:
     """The name of the method that ``auto`` runs on this problem: ``enumeration``,
-    ``decomposition``, ``bab`` (the portfolio) or ``milp``."""
+    ``decomposition``, ``bab`` (the portfolio) or ``milp`` (for a worst case ``bab``, the
+    portfolio, or ``milp``)."""
+    if kind_of(problem) == WORST:
+        return "bab" if problem.free_inputs <= BAB_MAX_INPUTS else "milp"
     n_grid = problem.enumerable()
     if n_grid is not None and n_grid <= ENUMERATION_LIMIT and not problem.has_model:
         return "enumeration"
@@ -119,10 +138,16 @@ def _decomposable(problem, options: SolveOptions) -> bool:
     )
 
 
+@solves(INVERSE, WORST)
 def solve_auto(problem, options: SolveOptions, clock: SolveClock | None = None) -> InversionResult:
     """Run the method :func:`choose` names (the branch-and-bound as a portfolio)."""
     clock = clock or SolveClock(options)
     name = choose(problem, options)
+    if kind_of(problem) == WORST:
+        from nsmlib.methods.worst import solve_worst_milp, solve_worst_portfolio
+
+        run = solve_worst_portfolio if name == "bab" else solve_worst_milp
+        return run(problem, options, clock)
     if name == "enumeration":
         return solve_enumeration(problem, options, clock)
     if name == "milp":
@@ -133,9 +158,10 @@ def solve_auto(problem, options: SolveOptions, clock: SolveClock | None = None) 
     deep = len(problem.network.hidden_sizes) >= DEEP_LAYERS
     copies = len(problem.targets) * sum(problem.network.hidden_sizes)
     alone = len(problem.targets) > 1 and copies > BAB_ALONE_NEURONS
-    share = 1.0 if lattice or deep or alone else BAB_SHARE
-    stall = None if lattice or alone else max(STALL_SECONDS, STALL_SHARE * options.time_limit)
-    first = bab_for(problem, options, clock, share * options.time_limit, stall)
+    budget = clock.budget
+    window = budget.stage("bab", share=1.0 if lattice or deep or alone else None)
+    stall = None if lattice or alone else budget.seconds("stall")
+    first = bab_for(problem, options, clock, window.seconds, stall)
     if first.certified or first.x is None or options.stopped or lattice or alone:
         return first
     if clock.remaining() < HANDOVER_MIN:

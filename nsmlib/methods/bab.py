@@ -1,7 +1,9 @@
 r"""The method ``bab``: nsmlib's input-splitting branch-and-bound (:mod:`nsmlib.bab`).
 
 It starts from a short polished gradient design (reachable targets then certify at once) and,
-with ``hybrid``, takes the neural adjoint's designs between batches.  The search handles boxes,
+with ``hybrid``, takes the neural adjoint's designs between batches.  Its tree is handed to the
+caller's ``on_progress`` as the search starts (one :class:`~nsmlib.methods.options.TreeEvent`)
+and grows while the search runs.  The search handles boxes,
 fixed inputs and grids; for any other constraint (:class:`~nsmlib.bab.UnsupportedByBab`) the
 MILP answers instead and the result's message says why.
 """
@@ -13,13 +15,14 @@ import time
 import numpy as np
 
 from nsmlib.methods.answer import answer
-from nsmlib.methods.milp import START_ALLOWANCE, adjoint_stream, solve_milp
-from nsmlib.methods.options import SolveClock, SolveOptions
-from nsmlib.result import InversionResult, TracePoint
+from nsmlib.methods.budget import BAB_START_MAX as START_BUDGET
+from nsmlib.methods.kinds import INVERSE, WORST, kind_of, solves
+from nsmlib.methods.milp import adjoint_stream, solve_milp
+from nsmlib.methods.options import SolveClock, SolveOptions, TreeEvent
+from nsmlib.methods.start import is_gradient, start_design
+from nsmlib.result import InversionResult
 
-START_BUDGET = 1.0
-"""Seconds of gradient search for the branch-and-bound's starting design (at most a tenth of
-the time limit)."""
+__all__ = ["START_BUDGET", "bab_for", "solve_bab", "unsupported"]
 
 
 def unsupported(problem) -> str | None:
@@ -34,9 +37,16 @@ def unsupported(problem) -> str | None:
     return None
 
 
+@solves(INVERSE, WORST)
 def solve_bab(problem, options: SolveOptions, clock: SolveClock | None = None) -> InversionResult:
-    """The branch-and-bound for the whole time limit, or the MILP where it cannot apply."""
+    """The branch-and-bound for the whole time limit, or the MILP where it cannot apply (a
+    worst case's search, :func:`nsmlib.bab.worst.worst_bab`, for a
+    :class:`~nsmlib.methods.worst.WorstCaseProblem`)."""
     clock = clock or SolveClock(options)
+    if kind_of(problem) == WORST:
+        from nsmlib.methods.worst import solve_worst_bab
+
+        return solve_worst_bab(problem, options, clock)
     why = unsupported(problem)
     if why is not None:
         result = solve_milp(problem, options, clock)
@@ -77,26 +87,14 @@ def bab_for(
 def _run(problem, options, clock, seconds, stream, stall_after=None) -> InversionResult:
     from nsmlib.bab import Tree, branch_and_bound
 
-    xs0, start = None, options.start
-    timings: dict[str, float] = {}
-    if isinstance(start, str) and start == "gradient":
-        # short: the search finds its own incumbents; the start matters for reachable
-        # targets, where a polished gradient design is exact and certifies at once
-        budget = max(0.05, min(START_BUDGET, 0.1 * seconds))
-        ts = time.perf_counter()
-        until = min(ts + START_ALLOWANCE * budget, clock.t0 + float(seconds))
-        xs0, obj0 = problem.starting_design(
-            seed=options.seed, budget=budget, deadline=until, stop=options.stop
-        )
-        timings["start"] = time.perf_counter() - ts
-        if xs0 is not None:
-            clock.emit(TracePoint(clock.elapsed(), obj0, -np.inf, "gradient"))
-    elif start is not None:
-        xs0, obj0 = problem.given_start(start)
-        if xs0 is not None:
-            clock.emit(TracePoint(clock.elapsed(), obj0, -np.inf, "start"))
+    # short: the search finds its own incumbents; the start matters for reachable targets,
+    # where a polished gradient design is exact and certifies at once
+    window = clock.budget.stage("bab_start", of=float(seconds))
+    got = start_design(problem, options, clock, options.start, window, clock.t0 + float(seconds))
+    timings: dict[str, float] = {"start": got.seconds} if is_gradient(options.start) else {}
     offset = clock.elapsed()
-    problem.live_tree = Tree()  # filled as the search runs (the branching explorer draws it)
+    tree = Tree()  # filled as the search runs (the branching explorer draws it)
+    clock.announce(TreeEvent(offset, np.inf, -np.inf, "tree", 0, tree=tree))
     tb = time.perf_counter()
     res = branch_and_bound(
         problem.network,
@@ -106,14 +104,14 @@ def _run(problem, options, clock, seconds, stream, stall_after=None) -> Inversio
         stall_after=None if stall_after is None else max(0.0, stall_after - offset),
         mip_gap=options.mip_gap,
         abs_gap=options.abs_gap,
-        start=xs0,
+        start=got.xs,
         on_progress=clock.relay(offset),
         stop=options.stop,
         seed=options.seed,
         threads=options.threads or 1,
-        tree=problem.live_tree,
+        tree=tree,
         inject=None if stream is None else (lambda: (stream.poll() or (None,))[0]),
-        polished_start=isinstance(start, str) and start == "gradient",
+        polished_start=is_gradient(options.start),
     )
     clock.timings["bab"] = timings["bab"] = time.perf_counter() - tb
     status = "infeasible" if res.status == "infeasible" and res.x is None else res.status

@@ -27,27 +27,38 @@ import numpy as np
 
 from nsmlib.errors import InputError
 from nsmlib.methods.answer import answer
+from nsmlib.methods.budget import (  # the shares of the time: one table, nsmlib.methods.budget
+    BOUNDS_CAP,
+    BOUNDS_MAX,
+    BOUNDS_SHARE,
+    START_ALLOWANCE,
+    START_MAX,
+    START_SHARE,
+)
+from nsmlib.methods.kinds import INVERSE, WORST, kind_of, solves
 from nsmlib.methods.options import SolveClock, SolveOptions
+from nsmlib.methods.start import start_design
 from nsmlib.result import InversionResult, TracePoint, relative_gap
 
-START_SHARE, START_MAX = 0.1, 2.0
-"""The gradient start gets this share of the time limit, at most ``START_MAX`` seconds."""
-START_ALLOWANCE = 2.0
-"""The whole start (the gradient search, its polish and repair) ends within this many times
-its gradient budget: no target's search and no polishing LP starts later (the targets not
-reached start from sampled designs, :meth:`nsmlib.InverseProblem.starting_design`)."""
-BOUNDS_CAP = 0.5
-"""Bound tightening never takes more than this share of the time left on the clock, whatever
-budget the problem was given."""
+__all__ = [
+    "BOUNDS_CAP",
+    "BOUNDS_MAX",
+    "BOUNDS_SHARE",
+    "BUILD_MARGIN",
+    "START_ALLOWANCE",
+    "START_MAX",
+    "START_SHARE",
+    "adjoint_stream",
+    "milp_from",
+    "solve_milp",
+    "uses_pyomo",
+]
+
 BUILD_MARGIN = 3.0
 """With several targets, the MILP (one network copy per target) is built only when one copy's
 build time, times the targets, times this margin fits in the time left: the build itself
 (about 1.5 times the copies' own time, for stacking them) and as long again for HiGHS to take
 the model in and presolve it, which it does not interrupt."""
-BOUNDS_SHARE, BOUNDS_MAX = 0.25, 5.0
-"""LP bound tightening (``auto``, ``lp``) gets this share of the time limit (of the time left,
-when the MILP follows another method), at most ``BOUNDS_MAX`` seconds, unless the problem was
-given a budget."""
 
 
 def uses_pyomo(problem, options: SolveOptions) -> bool:
@@ -67,9 +78,15 @@ def adjoint_stream(problem, options: SolveOptions):
     return AdjointStream(problem.network, problem.targets, problem.space, opts)
 
 
+@solves(INVERSE, WORST)
 def solve_milp(problem, options: SolveOptions, clock: SolveClock | None = None) -> InversionResult:
-    """HiGHS on the exact MILP (with the neural adjoint beside it when ``options.hybrid``)."""
+    """HiGHS on the exact MILP (with the neural adjoint beside it when ``options.hybrid``; a
+    worst case's MILP for a :class:`~nsmlib.methods.worst.WorstCaseProblem`)."""
     clock = clock or SolveClock(options)
+    if kind_of(problem) == WORST:
+        from nsmlib.methods.worst import solve_worst_milp
+
+        return solve_worst_milp(problem, options, clock)
     if options.hybrid and uses_pyomo(problem, options):
         raise InputError("the hybrid hands designs to highspy; use path='matrix'")
     with adjoint_stream(problem, options) as stream:
@@ -95,22 +112,13 @@ def _first_adjoint(stream, clock, options):
 
 
 def _start(problem, options, clock, start, stream):
-    """The starting design ``(xs, objective)`` and the trace point it makes."""
-    xs0, obj0, source = None, np.inf, "start"
-    ts = time.perf_counter()
-    if isinstance(start, str) and start == "gradient":
-        budget = max(0.05, min(START_MAX, START_SHARE * options.time_limit))
-        until = min(ts + START_ALLOWANCE * budget, clock.deadline)
-        xs0, obj0 = problem.starting_design(
-            seed=options.seed, budget=budget, do_polish=options.do_polish, deadline=until,
-            stop=options.stop,
-        )  # fmt: skip
-        source = "gradient"
-    elif start is not None:
-        xs0, obj0 = problem.given_start(start)
-    clock.timings["start"] = time.perf_counter() - ts
-    if xs0 is not None:
-        clock.emit(TracePoint(clock.elapsed(), obj0, -np.inf, source))
+    """The starting design ``(xs, objective)`` (:func:`nsmlib.methods.start.start_design`,
+    for the budget's ``start`` stage), bettered by the adjoint's first design with ``hybrid``."""
+    got = start_design(
+        problem, options, clock, start, clock.budget.stage("start"), do_polish=options.do_polish
+    )
+    clock.timings["start"] = got.seconds
+    xs0, obj0 = got.xs, got.objective
     if stream is not None:
         got = _first_adjoint(stream, clock, options)
         if got is not None and got[1] < obj0 - 1e-12:
@@ -134,7 +142,7 @@ def _run_solver(problem, options, clock, milp, pyomo, start_vec, stream):
             return point, problem.objective_of(xs), "adjoint"
 
     common = dict(
-        time_limit=max(0.05, clock.remaining()),
+        time_limit=clock.budget.seconds("solve"),
         threads=options.threads,
         mip_gap=options.mip_gap,
         abs_gap=options.abs_gap,
@@ -189,15 +197,22 @@ def _no_time_for_milp(problem, clock, pyomo: bool) -> str:
     )
 
 
+def _bounds(problem, options, clock):
+    """The problem's bounds, tightened (when still to be computed by a time-budgeted method)
+    for the budget's ``bounds`` stage unless the problem was given a budget, and never longer
+    than its ``bounds_cap`` stage."""
+    default = clock.budget.seconds("bounds") if problem.bounds_pending else None
+    tb = time.perf_counter()
+    cap = clock.budget.seconds("bounds_cap")
+    bounds = problem.bounds_within(cap, options.stop, default_budget=default)
+    clock.timings["bounds"] = time.perf_counter() - tb
+    return bounds
+
+
 def milp_from(problem, options, clock, start, stream=None) -> InversionResult:
     """Bounds, start, build and the HiGHS solve, from ``start`` (``"gradient"``, designs or
     ``None``) and with an adjoint ``stream`` (or ``None``)."""
-    if problem.bounds_pending:
-        left = min(options.time_limit, max(clock.remaining(), 0.0))
-        problem.bounds_budget_default(min(BOUNDS_MAX, BOUNDS_SHARE * left))
-    tb = time.perf_counter()
-    bounds = problem.bounds_within(BOUNDS_CAP * max(clock.remaining(), 0.0), options.stop)
-    clock.timings["bounds"] = time.perf_counter() - tb
+    bounds = _bounds(problem, options, clock)
     xs0, obj0 = _start(problem, options, clock, start, stream)
     info = dict(unstable=bounds.unstable_per_layer(), bounds_method=bounds.method)
     if options.stopped:

@@ -2,8 +2,11 @@
 
 :class:`SolveOptions` is what every solve method of :data:`nsmlib.methods.METHODS` takes beside
 the problem; :class:`SolveClock` holds the wall-clock start, the deadline, the trace and the
-per-stage timings of one call of :meth:`nsmlib.InverseProblem.solve`, so that a method that runs
-others (the ``auto`` portfolio) hands them one clock and one trace.
+per-stage timings of one call of :meth:`nsmlib.InverseProblem.solve` (or of
+:func:`nsmlib.robustness.worst_case`), so that a method that runs others (the ``auto``
+portfolio) hands them one clock and one trace; its :class:`~nsmlib.methods.budget.Budget`
+(``clock.budget``) splits the time limit into stages.  :class:`TreeEvent` is the progress event
+that hands the branch-and-bound's live tree to the caller's ``on_progress``.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import numpy as np
 
 from nsmlib import validate
 from nsmlib.errors import InputError
+from nsmlib.methods.budget import Budget
 from nsmlib.result import ABS_GAP, TracePoint
 
 
@@ -77,6 +81,8 @@ class SolveClock:
         Every :class:`~nsmlib.result.TracePoint` emitted so far.
     timings
         Seconds per stage (``bounds``, ``start``, ``build``, ``solve``, ``bab``, ...).
+    budget
+        The split of the time limit into stages (:class:`~nsmlib.methods.budget.Budget`).
     """
 
     options: SolveOptions
@@ -84,6 +90,10 @@ class SolveClock:
     trace: list[TracePoint] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     transform: Callable[[TracePoint], TracePoint] | None = None
+    budget: Budget = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.budget = Budget(self)
 
     @property
     def deadline(self) -> float:
@@ -100,6 +110,11 @@ class SolveClock:
         if self.transform is not None:
             pt = self.transform(pt)
         self.trace.append(pt)
+        self.announce(pt)
+
+    def announce(self, pt: TracePoint) -> None:
+        """Pass an event to the caller's ``on_progress`` without recording it in the trace
+        (a :class:`TreeEvent`, or a search's live event whose trace is merged later)."""
         if self.options.on_progress is not None:
             try:
                 self.options.on_progress(pt)
@@ -115,3 +130,25 @@ class SolveClock:
             self.emit(TracePoint(pt.seconds + offset, pt.incumbent, pt.bound, pt.source, pt.nodes))
 
         return forward
+
+
+@dataclass
+class TreeEvent(TracePoint):
+    """The progress event that hands over the branch-and-bound's tree as the search starts.
+
+    The tree (:class:`nsmlib.bab.Tree`) is filled while the search runs, so a reader that keeps
+    it (the branching explorer, :mod:`nsmlib.apps.explorer`) draws it growing.  It is passed to
+    ``on_progress`` only (never recorded in the result's trace); as a
+    :class:`~nsmlib.result.TracePoint` it carries no incumbent (``inf``), no bound (``-inf``)
+    and the source ``tree``, so readers of plain events can ignore it.
+    """
+
+    tree: object = None
+
+
+def live_tree(events) -> object | None:
+    """The tree of the last :class:`TreeEvent` among ``events`` (``None`` if there is none)."""
+    for pt in reversed(list(events)):
+        if isinstance(pt, TreeEvent):
+            return pt.tree
+    return None
