@@ -411,6 +411,36 @@ def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 90
     )
     if widget:
         fig = figure_widget(fig)
+    _add_tree_panel(fig)
+    _add_progress_panel(fig)
+    _add_boxes_panel(fig)
+    fig.update_layout(
+        template=TEMPLATE,
+        width=width,
+        height=height,
+        hovermode="closest",
+        clickmode="event",
+        margin={"l": 60, "r": 150, "t": 50, "b": 50},
+        # right of the tree, off its nodes (the colour bar sits right of the boxes below)
+        legend={
+            "orientation": "v",
+            "x": 1.02,
+            "xanchor": "left",
+            "y": 1.0,
+            "yanchor": "top",
+            "title": {"text": "box status"},
+        },
+        showlegend=True,
+    )
+    fig.update_xaxes(visible=False, row=1, col=1)
+    fig.update_yaxes(title_text="depth", row=1, col=1)
+    fig.update_xaxes(title_text="seconds", row=2, col=1)
+    fig.update_yaxes(title_text="‖F(x) − t‖₁", row=2, col=1)
+    return fig
+
+
+def _add_tree_panel(fig: go.Figure) -> None:
+    """The search tree's empty traces (top row), and one legend entry per box status."""
     tree_traces = [
         go.Scatter(name="edges", x=[], y=[], mode="lines", hoverinfo="skip",
                    line={"color": "#bbbbbb", "width": 1}, showlegend=False),
@@ -432,6 +462,10 @@ def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 90
                        marker={"color": colour, "size": 8}),
             row=1, col=1,
         )  # fmt: skip
+
+
+def _add_progress_panel(fig: go.Figure) -> None:
+    """The empty incumbent, bound and current-step traces (bottom left)."""
     progress = [
         go.Scatter(name="incumbent", x=[], y=[], mode="lines", line={"shape": "hv",
                    "color": "#1f77b4"}, showlegend=False),
@@ -442,6 +476,11 @@ def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 90
     ]  # fmt: skip
     for tr in progress:
         fig.add_trace(tr, row=2, col=1)
+
+
+def _add_boxes_panel(fig: go.Figure) -> None:
+    """The boxes panel's empty traces (bottom right): the objective's heat map, the design
+    box, the partition by status, the selected box and the best design."""
     fig.add_trace(
         go.Heatmap(name="objective", x=[], y=[], z=[], colorscale="Viridis", showscale=False,
                    colorbar=OBJECTIVE_COLORBAR,
@@ -471,26 +510,3 @@ def explorer_dashboard(widget: bool = False, width: int = 1220, height: int = 90
                            "line": {"color": "black", "width": 1}}),
         row=2, col=2,
     )  # fmt: skip
-    fig.update_layout(
-        template=TEMPLATE,
-        width=width,
-        height=height,
-        hovermode="closest",
-        clickmode="event",
-        margin={"l": 60, "r": 150, "t": 50, "b": 50},
-        # right of the tree, off its nodes (the colour bar sits right of the boxes below)
-        legend={
-            "orientation": "v",
-            "x": 1.02,
-            "xanchor": "left",
-            "y": 1.0,
-            "yanchor": "top",
-            "title": {"text": "box status"},
-        },
-        showlegend=True,
-    )
-    fig.update_xaxes(visible=False, row=1, col=1)
-    fig.update_yaxes(title_text="depth", row=1, col=1)
-    fig.update_xaxes(title_text="seconds", row=2, col=1)
-    fig.update_yaxes(title_text="‖F(x) − t‖₁", row=2, col=1)
-    return fig
