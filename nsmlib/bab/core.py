@@ -216,9 +216,9 @@ class Trace:
         improved = sg * incumbent < sg * inc0 - self.eps or sg * bound > sg * bnd0 + self.eps
         if not (improved or force):
             return None
-        if improved:
-            pick = min if sg == MINIMISE else max
-            self._best = [pick(incumbent, inc0), max(bound, bnd0) if sg == 1 else min(bound, bnd0)]
+        if improved:  # the best incumbent and bound seen, each on its own side
+            better, higher = (min, max) if sg == MINIMISE else (max, min)
+            self._best = [better(incumbent, inc0), higher(bound, bnd0)]
         secs = self.clock() if self.clock is not None else time.perf_counter() - self.t0
         point = TracePoint(secs, incumbent, bound, source or self.source, int(nodes))
         self.points.append(point)
