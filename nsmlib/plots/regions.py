@@ -104,6 +104,31 @@ def plot_network_1d(
         row_heights=heights,
         vertical_spacing=0.08,
     )
+    _add_pieces(fig, network, xs, y, bps, codes, output)
+    _add_preactivations(fig, xs, pre, sizes, n_rows - 1)
+    for b in bps:
+        fig.add_vline(x=b, line={"color": "grey", "width": 1, "dash": "dot"}, row="all", col=1)
+    fig.update_xaxes(title_text="x", row=n_rows, col=1)
+    fig.update_layout(
+        title=title or f"{network.name}: {network.describe()}, {len(xs) - 1} linear pieces",
+        height=300 + 180 * (n_rows - 1),
+        template=TEMPLATE,
+    )
+    return fig
+
+
+def _add_pieces(
+    fig: go.Figure,
+    network,
+    xs: np.ndarray,
+    y: np.ndarray,
+    bps: np.ndarray,
+    codes: np.ndarray,
+    output: int,
+) -> None:
+    """Top panel: each linear piece of :math:`F` in its colour (and its interval shaded in
+    every panel), with the breakpoints as markers."""
+    sizes = network.hidden_sizes
     for i in range(len(xs) - 1):
         colour = colour_at(i)
         fig.add_vrect(
@@ -137,7 +162,13 @@ def plot_network_1d(
         row=1,
         col=1,
     )
-    for l in range(n_rows - 1):
+
+
+def _add_preactivations(
+    fig: go.Figure, xs: np.ndarray, pre: list[np.ndarray], sizes, n_layers: int
+) -> None:
+    """One panel per ReLU layer below the top one: its pre-activations and the zero line."""
+    for l in range(n_layers):
         for j in range(sizes[l]):
             fig.add_trace(
                 go.Scatter(
@@ -152,15 +183,6 @@ def plot_network_1d(
                 col=1,
             )
         fig.add_hline(y=0.0, line={"color": "black", "width": 1}, row=l + 2, col=1)
-    for b in bps:
-        fig.add_vline(x=b, line={"color": "grey", "width": 1, "dash": "dot"}, row="all", col=1)
-    fig.update_xaxes(title_text="x", row=n_rows, col=1)
-    fig.update_layout(
-        title=title or f"{network.name}: {network.describe()}, {len(xs) - 1} linear pieces",
-        height=300 + 180 * (n_rows - 1),
-        template=TEMPLATE,
-    )
-    return fig
 
 
 # -- 2-D -----------------------------------------------------------------------------------
