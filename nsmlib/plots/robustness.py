@@ -428,16 +428,11 @@ def robust_bubbles(
         yaxis_title="nominal L1 error ‖F(x) − t‖₁",
         height=height,
         width=width,
-        legend={
-            "orientation": "h",
-            "yanchor": "top",
-            "y": -0.16,
-            "x": 0.0,
-            "itemsizing": "constant",
-        },
+        legend={"orientation": "h", "yanchor": "top", "y": -0.16, "x": 0.0,
+                "itemsizing": "constant"},
         margin={"l": 60, "r": 15, "t": 50, "b": 100},
         hovermode="closest",
-    )
+    )  # fmt: skip
     _add_design_bubbles(fig, b)
     _add_selected_ring(fig, b, selected)
     _add_size_key(fig, b)
@@ -563,16 +558,10 @@ def _add_selected_ring(fig: go.Figure, b: _Bubbles, selected: int | None) -> Non
         mode="markers",
         name=SELECTED,
         hovertemplate=_BUBBLE_HOVER,
-        marker={
-            "symbol": "circle-open",
-            "size": ring_sizes,
-            "sizemode": "area",
-            "sizeref": b.sizeref,
-            "sizemin": MIN_BUBBLE_PX + 8,
-            "color": "black",
-            "line": {"width": 3, "color": "black"},
-        },
-    )
+        marker={"symbol": "circle-open", "size": ring_sizes, "sizemode": "area",
+                "sizeref": b.sizeref, "sizemin": MIN_BUBBLE_PX + 8, "color": "black",
+                "line": {"width": 3, "color": "black"}},
+    )  # fmt: skip
 
 
 def _add_size_key(fig: go.Figure, b: _Bubbles) -> None:
@@ -581,56 +570,29 @@ def _add_size_key(fig: go.Figure, b: _Bubbles) -> None:
     dmax = b.dmax
     key_values = [_nice(dmax), _nice(dmax) / 2.0, _nice(dmax) / 4.0] if dmax > 0 else []
     fig.add_scatter(
-        x=[1.0] * len(key_values),
-        y=[2.0, 1.0, 0.0][: len(key_values)],
-        text=[f"{v:.3g}" for v in key_values],
-        customdata=[-1] * len(key_values),
-        mode="markers+text",
-        textposition="middle right",
-        name=SIZE_KEY,
-        showlegend=False,
-        hoverinfo="skip",
-        hovertemplate=None,
-        cliponaxis=False,
-        xaxis="x2",
-        yaxis="y2",
+        x=[1.0] * len(key_values), y=[2.0, 1.0, 0.0][: len(key_values)],
+        text=[f"{v:.3g}" for v in key_values], customdata=[-1] * len(key_values),
+        mode="markers+text", textposition="middle right", name=SIZE_KEY, showlegend=False,
+        hoverinfo="skip", hovertemplate=None, cliponaxis=False, xaxis="x2", yaxis="y2",
         marker={**b.bubble, "size": key_values, "color": "#cccccc", "line": {"color": "#888"}},
-    )
+    )  # fmt: skip
 
 
 def _bubble_axes(fig: go.Figure, b: _Bubbles) -> None:
     """The designs' axis (one tick per place), the size key's hidden axes and its caption."""
     n = b.n
+    caption = "growth of the error<br>within eps (area)"
+    if not b.dmax > 0:
+        caption = "bubble area:<br>growth within eps"
     fig.update_layout(
-        xaxis={
-            "domain": [0.0, 0.84],
-            "tickmode": "array",
-            "tickvals": list(range(1, n + 1)),
-            "range": [0.4, max(n, 1) + 0.6],
-            "zeroline": False,
-        },
+        xaxis={"domain": [0.0, 0.84], "tickmode": "array", "tickvals": list(range(1, n + 1)),
+               "range": [0.4, max(n, 1) + 0.6], "zeroline": False},
         xaxis2={"domain": [0.86, 1.0], "visible": False, "range": [0.0, 3.0], "fixedrange": True},
-        yaxis2={
-            "anchor": "x2",
-            "domain": [0.1, 0.7],
-            "visible": False,
-            "range": [-0.8, 2.8],
-            "fixedrange": True,
-        },
+        yaxis2={"anchor": "x2", "domain": [0.1, 0.7], "visible": False, "range": [-0.8, 2.8],
+                "fixedrange": True},
         annotations=[
-            {
-                "text": "growth of the error<br>within eps (area)"
-                if b.dmax > 0
-                else "bubble area:<br>growth within eps",
-                "xref": "paper",
-                "yref": "paper",
-                "x": 1.0,
-                "y": 0.78,
-                "xanchor": "right",
-                "yanchor": "bottom",
-                "showarrow": False,
-                "align": "right",
-                "font": {"size": 11, "color": "#555"},
-            }
+            {"text": caption, "xref": "paper", "yref": "paper", "x": 1.0, "y": 0.78,
+             "xanchor": "right", "yanchor": "bottom", "showarrow": False, "align": "right",
+             "font": {"size": 11, "color": "#555"}}
         ],
-    )
+    )  # fmt: skip
