@@ -91,8 +91,8 @@ class Registry(dict):
         label
             The menu label (default: ``name``).
         description
-            One line (default: the first paragraph of ``fn``'s docstring); line breaks are
-            folded into spaces.
+            One line (default: the first paragraph of ``fn``'s docstring, else
+            ``"<what> '<name>'"``: never empty); line breaks are folded into spaces.
 
         Raises
         ------
@@ -106,7 +106,8 @@ class Registry(dict):
         if not callable(fn):
             raise TypeError(f"{self.what} {name!r} must be callable, not {type(fn).__name__}")
         super().__setitem__(name, fn)
-        self._meta[name] = (_one_line(label or name), _one_line(description or _first_line(fn)))
+        description = description or _first_line(fn) or f"{self.what} {name!r}"
+        self._meta[name] = (_one_line(label or name), _one_line(description))
 
     def register(
         self, name: str, label: str | None = None, description: str = ""
@@ -198,7 +199,7 @@ class Registry(dict):
             raise KeyError(
                 f"unknown {self.what} {name!r}; choose one of {', '.join(self)}"
             ) from None
-        label, description = self._meta.get(name, (name, _first_line(fn)))
+        label, description = self._meta[name]
         return Entry(name, label, description, fn)
 
     def entries(self) -> Iterator[Entry]:

@@ -302,5 +302,7 @@ def test_a_registry_refuses_what_it_cannot_offer() -> None:
     with pytest.raises(TypeError, match="bound method 'x' must be callable"):
         reg["x"] = 3  # type: ignore[assignment]
     reg.add("double", _double)
+    reg["triple"] = _triple  # no docstring: the description still says what it is
+    assert reg.description("triple") == "bound method 'triple'"
     with pytest.raises(KeyError, match="unknown bound method 'nope'; choose one of double"):
         reg.entry("nope")
