@@ -262,7 +262,7 @@ class BranchingExplorerApp(AppShell):
         }
 
     def _solver(self) -> Any:
-        """The search of the current target (see :meth:`AppShell.run`)."""
+        """The search of the current target (see :meth:`~nsmlib.apps.shell.AppShell.run`)."""
         s, target, opts = self.surrogate, self.target, self.solve_options()
 
         def solve(**run: Any) -> InversionResult:

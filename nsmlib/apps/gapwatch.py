@@ -238,7 +238,8 @@ class GapWatchApp(AppShell):
     # running
     # ------------------------------------------------------------------------------------------
     def _solver(self) -> Any:
-        """The solve of the current target in the current mode (see :meth:`AppShell.run`)."""
+        """The solve of the current target in the current mode (see
+        :meth:`~nsmlib.apps.shell.AppShell.run`)."""
         s, target, opts = self.surrogate, self.target, self.solve_options()
         bounds = self.bounds_method
 

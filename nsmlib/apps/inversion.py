@@ -314,7 +314,7 @@ class InversionApp(AppShell):
         return self.run(blocking)
 
     def _solver(self) -> Any:
-        """The solve of the current target (see :meth:`AppShell.run`)."""
+        """The solve of the current target (see :meth:`~nsmlib.apps.shell.AppShell.run`)."""
         s, target, opts = self.surrogate, self.target, self.solve_options()
         method, (constraints, rounding) = self.bounds_method, self.constraints()
 

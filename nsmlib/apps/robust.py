@@ -347,7 +347,7 @@ class RobustDesignsApp(AppShell):
         return self._live.snapshot()[1]
 
     def _solver(self) -> Any:
-        """The search of the current target (see :meth:`AppShell.run`)."""
+        """The search of the current target (see :meth:`~nsmlib.apps.shell.AppShell.run`)."""
         s, target, opts = self.surrogate, self.target, self.search_options()
         net, lo, up = s.network, np.asarray(s.lower, float), np.asarray(s.upper, float)
         live, pool = Live(), self._pool

@@ -3,7 +3,8 @@ solve and its drawing (App 2 picks inks from a library, not a surrogate, and has
 
 :class:`AppShell` owns
 
-* the surrogate-name check (:func:`check_surrogate`),
+* the surrogate-name check (:func:`~nsmlib.apps.presets.check_surrogate`, through
+  :func:`first_surrogate`),
 * the surrogate picker (:class:`~nsmlib.apps.presets.SurrogatePicker`: surrogate, target
   preset, seed),
 * the background run (:class:`~nsmlib.apps.runner.BackgroundRun`, its ``running`` trait
@@ -23,16 +24,17 @@ these methods:
 ``_clear_for_run()``
     Clear the views before a run starts (the shell has cleared ``result`` and ``error``).
 ``_draw_for_target(new_surrogate)``
-    Draw the new target (and the new surrogate's axes); the shell has set :attr:`target`.
+    Draw the new target (and the new surrogate's axes); the shell has set :attr:`AppShell.target`.
 ``_draw_live(trace, elapsed)``, ``_draw_result(result)``
     Draw the running solve's progress, and its result once it ended.
 ``_done_html(result)``
     The status line of a finished run.
 ``_export_title()`` (or ``_export_context()``)
-    The title of the exported report (or the whole context of :class:`ExportBar`).
+    The title of the exported report (or the whole context of
+    :class:`~nsmlib.apps.export.ExportBar`).
 
 and builds its layout from the parts (``picker.rows()``, ``controls.row()``,
-``controls.status``, ``export.row``) before it calls :meth:`AppShell._select_first`::
+``controls.status``, ``export.row``) before it calls ``_select_first()``::
 
     class MyApp(AppShell):
         idle_text = "press <b>Run</b>"
@@ -57,7 +59,7 @@ from nsmlib.apps.presets import SurrogatePicker, check_surrogate
 from nsmlib.apps.runner import REDRAW_S, BackgroundRun, RunControls
 from nsmlib.apps.settings import Part
 
-__all__ = ["AppShell", "check_surrogate", "first_surrogate"]
+__all__ = ["AppShell", "first_surrogate"]
 
 STOP_TIP = "stop the solver; the best design so far is kept"
 
@@ -87,7 +89,7 @@ def first_surrogate(
     RuntimeError
         When no surrogate is offered.
     ValueError
-        When ``name`` is not one of ``names`` (see :func:`check_surrogate`).
+        When ``name`` is not one of ``names`` (see :func:`~nsmlib.apps.presets.check_surrogate`).
     """
     if not names:
         raise RuntimeError(f"no {what}s found")
