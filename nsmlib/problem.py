@@ -41,6 +41,7 @@ from nsmlib.methods import BAB_MAX_INPUTS, BAB_SHARE, METHODS, SolveClock, Solve
 from nsmlib.methods.answer import infeasible
 from nsmlib.methods.enumeration import grid_size
 from nsmlib.methods.interrupt import sigint_stops
+from nsmlib.methods.kinds import INVERSE
 from nsmlib.result import ABS_GAP, InversionResult, TracePoint
 from nsmlib.shipped import read_network
 
@@ -85,9 +86,9 @@ class InverseProblem:
         :class:`~nsmlib.bounds.NetworkBounds` on the design space's bound box.
     bounds_budget
         Seconds that LP or MILP tightening may spend (``auto``, ``lp``, ``milp``); ``None``
-        takes a quarter of the solve's time limit, at most 5 s (the MILP's remaining neurons
-        keep their LP bounds: compute longer ones with :func:`~nsmlib.bounds.compute_bounds`
-        and pass them as ``bounds``).
+        takes the solve's ``bounds`` stage (:mod:`nsmlib.methods.budget`: a quarter of the
+        time left, at most 5 s; the MILP's remaining neurons keep their LP bounds: compute
+        longer ones with :func:`~nsmlib.bounds.compute_bounds` and pass them as ``bounds``).
     design
         A :class:`~nsmlib.design.DesignSpace` (instead of the box and the keywords below).
     methods
@@ -95,7 +96,18 @@ class InverseProblem:
         name mapped to a callable ``method(problem, options) -> InversionResult``.
     select, grid, total, A_ub, b_ub, A_eq, b_eq, fixed
         Design constraints, see :class:`~nsmlib.design.DesignSpace`.
+
+    Attributes
+    ----------
+    kind
+        ``"inverse"``: the problem kind that the methods of :data:`nsmlib.methods.METHODS`
+        dispatch on (:mod:`nsmlib.methods.kinds`; the worst case of a design is ``"worst"``).
+        A method never assigns attributes of the problem: the problem builds its bounds, MILP
+        and Pyomo model itself on first use, and the branch-and-bound's live tree reaches the
+        caller through ``on_progress`` (:class:`~nsmlib.methods.options.TreeEvent`).
     """
+
+    kind = INVERSE
 
     def __init__(
         self,
