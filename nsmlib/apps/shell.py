@@ -143,7 +143,7 @@ class AppShell(traitlets.HasTraits):
     running : bool
         Trait, true while a run goes on (follows ``runner.running``).
     state : str
-        Trait, ``"idle"``, ``"running"`` (:attr:`busy_state`), ``"done"`` or ``"error"``.
+        Trait, ``"idle"``, ``"running"`` (``busy_state``), ``"done"`` or ``"error"``.
     result : Any
         Trait, the last finished (or stopped) run's result, ``None`` before one.
     error : BaseException or None
@@ -160,7 +160,7 @@ class AppShell(traitlets.HasTraits):
 
     #: the idle status line's text (after "idle ·")
     idle_text = ""
-    #: :attr:`state` while a run goes on
+    #: ``state`` while a run goes on
     busy_state = "running"
 
     def __init__(
@@ -278,7 +278,7 @@ class AppShell(traitlets.HasTraits):
 
     def run(self, blocking: bool = False) -> Any:
         """Start a run on the current target; with ``blocking`` wait for its result (``None``
-        if it failed: see :attr:`error`)."""
+        if it failed: see ``error``)."""
         self.runner.require_idle()
         solve = self._solver()
         self.result, self.error, self.state = None, None, self.busy_state
