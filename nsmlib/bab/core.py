@@ -305,10 +305,12 @@ class BranchAndBound:
         """The tolerance at the current incumbent."""
         return self.tol(self.incumbent.value)
 
-    def prunable(self, bound: float) -> bool:
+    def prunable(self, bound):
         r"""Whether a node of this bound cannot hold a design better than :math:`f^\star`
-        by more than :math:`\tau`."""
-        return bool(self.sense * bound >= self.sense * self.incumbent.value - self.tau())
+        by more than :math:`\tau` (the prune rule of every search; elementwise for an array
+        of bounds)."""
+        hit = self.sense * np.asarray(bound) >= self.sense * self.incumbent.value - self.tau()
+        return bool(hit) if hit.ndim == 0 else hit
 
     def bound(self) -> float:
         r"""The certified bound :math:`\min(f^\star, \text{closed}, \text{open})` (for a

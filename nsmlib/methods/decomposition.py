@@ -260,7 +260,7 @@ class _Decomposition(_core.Search):
 
     def prune(self, state: int) -> int:
         """Mark open subsets whose bound reached :math:`f^\\star - \\tau`; returns how many."""
-        hit = (self.state == OPEN) & (self.subset_bound() >= self.incumbent - self.tol())
+        hit = (self.state == OPEN) & self.core.prunable(self.subset_bound())
         self.state[hit] = state
         return int(hit.sum())
 
@@ -345,7 +345,7 @@ class _Decomposition(_core.Search):
         if not len(c["s"]):
             return 0
         others = self.lb.sum(axis=1)[c["s"]] - self.lb[c["s"], c["j"]]
-        keep = (self.state[c["s"]] == OPEN) & (c["bound"] + others < self.incumbent - self.tol())
+        keep = (self.state[c["s"]] == OPEN) & ~self.core.prunable(c["bound"] + others)
         np.minimum.at(self.dead, (c["s"][~keep], c["j"][~keep]), c["bound"][~keep])
         self.cells = {key: v[keep] for key, v in c.items()}
         return int(keep.sum())
