@@ -112,8 +112,6 @@ class Search(_core.Search):
         self.origin, self.steps = origin, steps
         self.grid = steps > 0
         self.root_width = np.where(upper > lower, upper - lower, 1.0)
-        self.mip_gap, self.abs_gap = mip_gap, abs_gap
-        self.batch = batch
         self.t0 = t0
         self.tree = tree
         self.target_index = target_index
