@@ -457,28 +457,45 @@ def _waves(dec: _Decomposition, clock: SolveClock, client, report) -> str:
     shared = dict(network=problem.network, targets=dec.T, space=dec.space, settings=settings)
     if client is None:
         shared["stop"] = options.stop
+    frontier = _frontier(dec)
+    rule = _core.StopRule(deadline=clock.deadline - 0.05, stop=options.stop)
     while True:
         dec.prune(QUEUE)
-        queue = np.flatnonzero(dec.state == OPEN)
-        if not queue.size:
+        if not (dec.state == OPEN).any():
             return ""
-        why = _core.StopRule(deadline=clock.deadline - 0.05, stop=options.stop).reason(0)
+        why = rule.reason(0)
         if why:
             return why
         left = clock.remaining()
-        queue = queue[np.lexsort((dec.best[queue].sum(axis=1), dec.subset_bound()[queue]))]
         seconds = min(left, max(SUBSET_MIN_SECONDS, SUBSET_SHARE * left))
         cutoff = dec.incumbent - dec.tol()
+        wave: list[int] = []
+        while frontier and len(wave) < size:
+            _, sub = frontier.pop()
+            if dec.state[sub] == OPEN:  # else pruned meanwhile
+                wave.append(sub)
         items = [
-            (int(s), dec.subsets[s], cutoff, seconds,
+            (s, dec.subsets[s], cutoff, seconds,
              dec.best_x[s].copy() if np.isfinite(dec.best[s]).all() else None)
-            for s in queue[:size]
+            for s in wave
         ]  # fmt: skip
         for _, out in run_tasks(solve_subset, items, client, shared):
             _take(dec, out)
             report("bab")
             if options.stopped:
                 break
+
+
+def _frontier(dec: _Decomposition) -> _core.Frontier:
+    """The open subsets in a :class:`~nsmlib.bab.core.Frontier` by bound, ties by the sum of
+    their best values, then by index.  Their keys do not move during the waves: only a solved
+    subset's bound and best values change."""
+    queue = np.flatnonzero(dec.state == OPEN)
+    bound = dec.subset_bound()
+    frontier = _core.Frontier()
+    for s in queue[np.lexsort((dec.best[queue].sum(axis=1), bound[queue]))]:
+        frontier.push(bound[s], int(s))
+    return frontier
 
 
 def _take(dec: _Decomposition, out: dict) -> None:
