@@ -174,9 +174,10 @@ class _Decomposition(_core.Search):
 
     The incumbent (its value and subset), the tolerance, the box count and the certificate's
     gap are those of a :class:`~nsmlib.bab.core.BranchAndBound` (:attr:`core`), and every box
-    bound goes through its node-bound hook (:meth:`bound`); the open subsets are this state's
-    own vector (:attr:`state`), whose bounds rise in place as their boxes are refined, and
-    each wave takes them best bound first."""
+    bound goes through its node-bound hook (:meth:`bound`).  During the refinement the open
+    subsets are this state's own vector (:attr:`state`), whose bounds rise in place, many at
+    once, as their boxes are refined; the waves then take them from a
+    :class:`~nsmlib.bab.core.Frontier`, best bound first (:func:`_frontier`)."""
 
     def __init__(self, problem, options: SolveOptions) -> None:
         self.problem, self.options, self.space = problem, options, problem.space
