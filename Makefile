@@ -45,11 +45,18 @@ serve: $(STAMP)
 # the notebooks run beside NSM_TEST_LOAD busy processes, as on a class server in a lab
 NSM_TEST_LOAD ?= 2
 
-test: $(STAMP)
-	NSM_TEST_LOAD='$(NSM_TEST_LOAD)' $(BIN)/python -m pytest -q -ra
+# the tests run on JOBS pytest-xdist workers (JOBS=0: in this process); tests/conftest.py groups
+# them (the load test, the notebooks, the browser tests, a module's fixtures: each on one worker)
+# and hands the longest out first
+JOBS ?= 2
+XDIST = -n $(JOBS) --dist loadgroup --no-loadscope-reorder
 
+test: $(STAMP)
+	NSM_TEST_LOAD='$(NSM_TEST_LOAD)' $(BIN)/python -m pytest -q -ra $(XDIST)
+
+# the library alone: no notebook, no browser, no test marked slow (over ~5 s)
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -ra -m "not slow and not browser"
+	$(BIN)/python -m pytest -q -ra $(XDIST) -m "not slow and not browser"
 
 lab: $(STAMP)
 	$(BIN)/python -m jupyter lab notebooks
