@@ -183,7 +183,81 @@ class ModulesDirective(Directive):
         return node.children
 
 
+def _lookup(name: str):
+    """The object ``name`` (``nsmlib...``) names, or ``None``."""
+    parts = name.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        for part in parts[i:]:
+            obj = getattr(obj, part, None)
+            if obj is None:
+                return None
+        return obj
+    return None
+
+
+def _canonical(name: str) -> str | None:
+    """Where the object ``name`` names is defined, as a dotted name (``None``: unknown)."""
+    obj = _lookup(name)
+    if obj is None:
+        return None
+    if isinstance(obj, types.ModuleType):
+        return obj.__name__
+    module, qualname = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
+    if isinstance(module, str) and isinstance(qualname, str) and "<" not in qualname:
+        return f"{module}.{qualname}"
+    parent, _, last = name.rpartition(".")
+    if "." in parent and not isinstance(_lookup(parent), types.ModuleType):
+        home = _canonical(parent)  # an attribute or property of a re-exported class
+        return f"{home}.{last}" if home else None
+    return None
+
+
+def resolve_reexport(app, env, node, contnode):
+    """A reference to a re-exported name (``nsmlib.InverseProblem``, a package's ``__all__``)
+    goes to the page of the module that defines it, where the object is documented."""
+    if node.get("refdomain") != "py":
+        return None
+    target = node["reftarget"].lstrip(".~")
+    module, cls = node.get("py:module"), node.get("py:class")
+    names = [target]
+    if module:
+        names = ([f"{module}.{cls}.{target}"] if cls else []) + [f"{module}.{target}"] + names
+    domain = env.get_domain("py")
+    for name in names:
+        if not name.startswith("nsmlib."):
+            continue
+        canonical = _canonical(name) or _defined_at(domain, name)
+        if canonical and canonical != name:
+            found = domain.resolve_xref(
+                env, node["refdoc"], app.builder, node["reftype"], canonical, node, contnode
+            )
+            if found is not None:
+                return found
+    return None
+
+
+def _defined_at(domain, name: str) -> str | None:
+    """For a re-exported constant (no ``__module__``): the one documented name under the same
+    package that is the very same object."""
+    obj = _lookup(name)
+    package, _, last = name.rpartition(".")
+    if obj is None or not package:
+        return None
+    found = [
+        n
+        for n in domain.objects
+        if n != name and n.startswith(package + ".") and n.endswith("." + last)
+    ]
+    found = [n for n in found if _lookup(n) is obj]
+    return found[0] if len(found) == 1 else None
+
+
 def setup(app):
     app.add_directive("nsm-modules", ModulesDirective)
     app.connect("build-finished", copy_mathjax)
+    app.connect("missing-reference", resolve_reexport)
     return {"parallel_read_safe": True}

@@ -52,6 +52,13 @@ def test_the_reference_documents_compute_bounds(site) -> None:
 
 
 @pytest.mark.slow
+def test_a_reexported_name_links_to_where_it_is_defined(site) -> None:
+    # nsmlib's docstring says :class:`NetworkDefinition` (re-exported from nsmlib.network)
+    index = (site / "index.html").read_text(encoding="utf-8")
+    assert 'href="network.html#nsmlib.network.NetworkDefinition"' in index
+
+
+@pytest.mark.slow
 def test_the_docstrings_math_is_mathjax_markup(site) -> None:
     page = (site / "bounds.html").read_text(encoding="utf-8")
     # nsmlib.bounds.crown: an inline :math: and a .. math:: block
