@@ -14,6 +14,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import pkgutil
+import re
 import shutil
 import sys
 import types
@@ -105,24 +106,22 @@ def submodules(package) -> list[str]:
     return sorted(found)
 
 
-def package_members(package, documented: list[str]) -> list[str]:
+def package_members(package, documented: list[str]) -> list[str] | None:
     """The public names of ``package`` that no submodule of ``documented`` documents: its
-    ``__all__`` (or its own public names) less what it re-exports from those submodules."""
+    ``__all__`` less what it re-exports from those submodules (``None`` without ``__all__``:
+    autodoc then takes what the package itself defines)."""
     names = getattr(package, "__all__", None)
     if names is None:
-        names = [
-            n
-            for n, obj in vars(package).items()
-            if not n.startswith("_") and getattr(obj, "__module__", None) == package.__name__
-        ]
+        return None
+    source = Path(package.__file__).read_text(encoding="utf-8")
     kept = []
     for n in names:
         obj = getattr(package, n)
         home = getattr(obj, "__module__", None)
         if isinstance(obj, types.ModuleType) or home in documented:
             continue
-        if any(getattr(sys.modules[m], n, None) is obj for m in documented):
-            continue  # a constant (no ``__module__``) documented where it is defined
+        if home is None and not re.search(rf"^{re.escape(n)}\b\s*(:[^=\n]*)?=", source, re.M):
+            continue  # a constant (no ``__module__``) that the package imports
         kept.append(n)
     return kept
 

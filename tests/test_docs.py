@@ -49,6 +49,8 @@ def test_the_reference_documents_compute_bounds(site) -> None:
     result = (site / "problem.html").read_text(encoding="utf-8")
     assert 'id="nsmlib.result.InversionResult"' in result
     assert '<span class="pre">~' not in result  # annotations without a stray short-name mark
+    # a class the package defines, though its submodules import it
+    assert 'id="nsmlib.physics.Simulator"' in (site / "physics.html").read_text(encoding="utf-8")
 
 
 @pytest.mark.slow
