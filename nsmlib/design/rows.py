@@ -22,7 +22,7 @@ Euclidean projection onto one row within the box; for the total it is the projec
 capped simplex), rounded onto the grid, and the remaining violation repaired by single grid steps
 that reduce it most.
 
-**Lagrangian bounds** (:func:`nsmlib.bab.objective.row_multipliers`).  Any linear lower bound
+**Lagrangian bounds** (:func:`nsmlib.bounds.crown.row_multipliers`).  Any linear lower bound
 :math:`\lambda^\top x + c` of the objective on the box gives, for every :math:`\mu`,
 
 .. math::
