@@ -236,6 +236,14 @@ def resolve_reexport(app, env, node, contnode):
             )
             if found is not None:
                 return found
+    # a short name for an object of another module (``layer_bounds``, ``Simulator.sample``):
+    # the one documented object of that name, if there is exactly one
+    suffix = "." + target
+    unique = [n for n in domain.objects if n.startswith("nsmlib.") and n.endswith(suffix)]
+    if len(unique) == 1:
+        return domain.resolve_xref(
+            env, node["refdoc"], app.builder, node["reftype"], unique[0], node, contnode
+        )
     return None
 
 
