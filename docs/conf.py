@@ -6,7 +6,10 @@ found in the package tree when the page is read, so a module added later appears
 edit here.  A module that is not there at all is left out (the pages may name a module before it
 lands); one that is there and fails to import fails the build.  Docstrings are numpy style
 (numpydoc); ``:math:`` and ``.. math::`` are typeset by the MathJax 2 that the course book also
-uses (``jupyter-server-mathjax``), copied beside the pages, so the reference needs no network.
+uses (``jupyter-server-mathjax``), copied beside the pages, so the reference needs no network
+(and no intersphinx: names of other projects stay plain text).  A reference to a re-exported
+name, or a short name that exactly one documented object has, links to where that object is
+documented (:func:`resolve_reexport`).
 """
 
 from __future__ import annotations
