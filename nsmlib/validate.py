@@ -19,7 +19,8 @@ GRID_MAX_STEPS = 1_000_000
 and enumeration would allocate ``steps + 1`` values per input."""
 
 
-def _number(value, name: str) -> float:
+def number(value, name: str) -> float:
+    """A real number (or its text), not NaN; infinities pass (the callers bound them)."""
     if isinstance(value, bool) or not isinstance(value, (Real, str)):
         raise InputError(f"{name} must be a number, got {value!r}")
     try:
@@ -32,7 +33,7 @@ def _number(value, name: str) -> float:
 
 
 def _integer(value, name: str) -> int:
-    v = _number(value, name)
+    v = number(value, name)
     if not math.isfinite(v) or v != round(v):
         raise InputError(f"{name} must be a whole number, got {value!r}")
     return int(v)
@@ -40,7 +41,7 @@ def _integer(value, name: str) -> int:
 
 def time_limit(value, name: str = "time_limit") -> float:
     """Seconds: finite and positive."""
-    v = _number(value, name)
+    v = number(value, name)
     if not math.isfinite(v) or v <= 0:
         raise InputError(f"{name} must be a positive, finite number of seconds, got {value!r}")
     return v
@@ -71,7 +72,7 @@ def threads(value, name: str = "threads") -> tuple[int | None, str]:
 
 def gap(value, name: str = "mip_gap") -> float:
     """A relative gap in ``[0, 1)``."""
-    v = _number(value, name)
+    v = number(value, name)
     if not 0.0 <= v < 1.0:
         raise InputError(f"{name} must lie in [0, 1), got {value!r}")
     return v
@@ -79,7 +80,7 @@ def gap(value, name: str = "mip_gap") -> float:
 
 def non_negative(value, name: str) -> float:
     """A finite number ``>= 0`` (an absolute tolerance)."""
-    v = _number(value, name)
+    v = number(value, name)
     if not math.isfinite(v) or v < 0:
         raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
     return v
@@ -87,7 +88,7 @@ def non_negative(value, name: str) -> float:
 
 def positive(value, name: str) -> float:
     """A finite number ``> 0``."""
-    v = _number(value, name)
+    v = number(value, name)
     if not math.isfinite(v) or v <= 0:
         raise InputError(f"{name} must be a positive, finite number, got {value!r}")
     return v
@@ -115,7 +116,7 @@ def grid_steps(values, name: str = "grid") -> list[int]:
     """Grid steps per input: whole numbers, ``0`` (continuous) or ``1 .. GRID_MAX_STEPS``."""
     out = []
     for v in values:
-        k = _number(v, name)
+        k = number(v, name)
         if not math.isfinite(k) or k != round(k) or k < 0:
             raise InputError(
                 f"{name} steps must be non-negative whole numbers (0 = continuous), got {v!r}"
@@ -152,7 +153,7 @@ def magnitude(value, name: str):
     import numpy as np
 
     if np.ndim(value) == 0:
-        v = _number(value, name)
+        v = number(value, name)
         if not math.isfinite(v):
             raise InputError(f"{name} must be a finite number, got {value!r}")
         if abs(v) > VALUE_MAX:

@@ -172,7 +172,7 @@ def _onnx_model(base: str, content: bytes) -> Any:
     """The ``ModelProto`` of an uploaded ONNX file, parsed from its bytes; a model whose
     tensors live in other files (external data), or with functions or subgraphs, is refused:
     on a server those files would be the server's."""
-    from nsmlib.io._onnx_proto import _may_use_external_data, proto_module
+    from nsmlib.io._onnx_proto import may_use_external_data, proto_module
 
     pb2 = proto_module()
     if pb2 is None:  # pragma: no cover - protobuf layouts this does not know
@@ -186,7 +186,7 @@ def _onnx_model(base: str, content: bytes) -> Any:
         raise InputError(f"{base!r} is not an ONNX file (it does not parse)") from None
     if not len(model.graph.node):
         raise InputError(f"{base!r} holds no ONNX graph")
-    if _may_use_external_data(model):
+    if may_use_external_data(model):
         raise InputError(
             f"{base!r} keeps tensors in external files or holds functions or subgraphs; "
             "an upload must be one self-contained file"

@@ -39,7 +39,7 @@ def _tighten_layer_milp(network, bounds, space, layer):
     """The MILP of layers ``< layer`` plus the design rows, and the layer's expression."""
     import scipy.sparse as sp
 
-    from nsmlib.formulation.design_rows import _Builder, _design_block
+    from nsmlib.formulation.design_rows import RowBuilder, add_design_rows
     from nsmlib.formulation.matrix import build_milp, layer_expression
 
     m = build_milp(network, bounds, upto_layer=layer)
@@ -47,8 +47,8 @@ def _tighten_layer_milp(network, bounds, space, layer):
     col_lo, col_up, integ = m.col_lower.copy(), m.col_upper.copy(), m.integrality.copy()
     A, rl, ru = m.A, m.row_lower, m.row_upper
     if space is not None and not space.is_box:
-        b = _Builder(m.num_cols)
-        _design_block(b, m.x_cols[None, :], space)
+        b = RowBuilder(m.num_cols)
+        add_design_rows(b, m.x_cols[None, :], space)
         extra = b.ncols - m.num_cols
         D = sp.csr_matrix((b.v, (b.r, b.c)), shape=(len(b.rlo), b.ncols))
         A = sp.vstack([sp.hstack([A, sp.csr_matrix((A.shape[0], extra))]), D], format="csr")

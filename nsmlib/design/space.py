@@ -98,7 +98,7 @@ class DesignSpace:
                 g = None
         select = validate.select(select, n)
         if total is not None:
-            total = validate._number(total, "total")
+            total = validate.number(total, "total")
             if not np.isfinite(total):
                 raise InputError("the total must be a finite number")
             total = validate.magnitude(total, "total")

@@ -101,7 +101,9 @@ def _shift(m: MilpMatrices, offset: int) -> MilpMatrices:
     return m
 
 
-class _Builder:
+class RowBuilder:
+    """Columns and rows appended to a MILP whose first ``ncols`` columns exist already."""
+
     def __init__(self, ncols: int) -> None:
         self.ncols = ncols
         self.lo: list[float] = []
@@ -136,7 +138,9 @@ class _Builder:
             self.kinds.append((name, start, len(self.rlo)))
 
 
-def _design_block(b: _Builder, x_cols: np.ndarray, space) -> tuple[np.ndarray, list[np.ndarray]]:
+def add_design_rows(
+    b: RowBuilder, x_cols: np.ndarray, space
+) -> tuple[np.ndarray, list[np.ndarray]]:
     """Add design columns and rows for the designs in ``x_cols`` (``(k, n)``)."""
     n = space.n
     lo, up = space.lower, space.upper
@@ -183,9 +187,9 @@ def design_only_milp(space):
     """The design constraints alone, over ``x`` (and ``q``, ``k``): a feasibility MILP."""
     n = space.n
     lo, up = space.bound_box()
-    b = _Builder(0)
+    b = RowBuilder(0)
     x = np.array([b.col(float(lo[i]), float(up[i]), False) for i in range(n)])
-    _design_block(b, x[None, :], space)
+    add_design_rows(b, x[None, :], space)
     A = sp.csr_matrix((b.v, (b.r, b.c)), shape=(len(b.rlo), b.ncols))
     return (
         np.zeros(b.ncols),
@@ -211,9 +215,9 @@ def build_inverse_milp(network, bounds, targets: np.ndarray, space) -> InverseMi
         A = copies[0].A
     else:
         A = sp.block_diag([m.A for m in copies], format="csr")
-    b = _Builder(offset)
+    b = RowBuilder(offset)
     x_cols = np.array([m.x_cols for m in copies])
-    q, ks = _design_block(b, x_cols, space)
+    q, ks = add_design_rows(b, x_cols, space)
     extra = b.ncols - offset
     col_lower = np.concatenate([m.col_lower for m in copies] + [np.array(b.lo, dtype=float)])
     col_upper = np.concatenate([m.col_upper for m in copies] + [np.array(b.up, dtype=float)])

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 # TensorProto.DataType -> numpy dtype, for the types numpy holds natively
-_DTYPES = {
+DTYPES = {
     1: np.float32, 2: np.uint8, 3: np.int8, 4: np.uint16, 5: np.int16, 6: np.int32,
     7: np.int64, 9: np.bool_, 10: np.float16, 11: np.float64, 12: np.uint32, 13: np.uint64,
 }  # fmt: skip
@@ -80,12 +80,12 @@ def load(path: str | Path):
         return onnx_load(path)
     if decoded is not None and decoded != len(data):
         return onnx_load(path)
-    if _may_use_external_data(model):
+    if may_use_external_data(model):
         return onnx_load(path)  # onnx.load reads the external files
     return model
 
 
-def _may_use_external_data(model) -> bool:
+def may_use_external_data(model) -> bool:
     """Whether ``onnx.load`` would load external data into ``model``: a tensor of the graph
     stores its data outside, or the model holds subgraphs or functions (not looked into)."""
     if len(model.functions):
@@ -106,7 +106,7 @@ def _may_use_external_data(model) -> bool:
 
 def to_array(t) -> np.ndarray:
     """``onnx.numpy_helper.to_array(t)`` of a ``TensorProto``."""
-    dtype = _DTYPES.get(t.data_type)
+    dtype = DTYPES.get(t.data_type)
     external = t.HasField("data_location") and t.data_location == _EXTERNAL
     if dtype is None or external or t.HasField("segment") or sys.byteorder != "little":
         from onnx import numpy_helper

@@ -13,17 +13,17 @@ import numpy as np
 
 import nsmlib.io.limits as _limits
 from nsmlib.errors import DimensionError, InputError, NsmlibError, UnsupportedLayerError
-from nsmlib.io._onnx_proto import _DTYPES, attribute_value, to_array
+from nsmlib.io._onnx_proto import DTYPES, attribute_value, to_array
 
 Shape = tuple[int, ...]
 
 # TensorProto.DataType values read as numbers: numpy's own types and bfloat16 / float8
-_NUMERIC = {*_DTYPES, 16, 17, 18, 19, 20}
+_NUMERIC = {*DTYPES, 16, 17, 18, 19, 20}
 _TYPE_NAMES = {0: "undefined", 8: "string", 14: "complex64", 15: "complex128"}
 # where a TensorProto keeps its values when it has no raw_data
 _FIELDS = {1: "float_data", 11: "double_data", 7: "int64_data", 12: "uint64_data",
            13: "uint64_data"}  # fmt: skip
-_ITEMSIZE = {k: np.dtype(v).itemsize for k, v in _DTYPES.items()} | {16: 2, 17: 1, 18: 1,
+_ITEMSIZE = {k: np.dtype(v).itemsize for k, v in DTYPES.items()} | {16: 2, 17: 1, 18: 1,
                                                                      19: 1, 20: 1}  # fmt: skip
 # errors of malformed attributes or values that numpy or Python raise: refused, by node
 MALFORMED = (ValueError, IndexError, TypeError, KeyError, ZeroDivisionError, OverflowError)

@@ -30,7 +30,8 @@ import nsmlib.io.limits as limits
 from nsmlib.errors import DimensionError, InputError
 
 
-def _tuple(value, d: int) -> tuple[int, ...]:
+def per_axis(value, d: int) -> tuple[int, ...]:
+    """A size, stride or padding as ``d`` integers, one per spatial axis (an int repeats)."""
     if isinstance(value, (int, np.integer)):
         return (int(value),) * d
     t = tuple(int(v) for v in value)
@@ -111,7 +112,7 @@ def conv_matrix(
             f"weight {w.shape} with groups={groups} does not take {c_in} input channels"
         )
     k_shape = w.shape[2:]
-    s, dil = _tuple(stride, d), _tuple(dilation, d)
+    s, dil = per_axis(stride, d), per_axis(dilation, d)
     pb, pe = (tuple(pads[0]), tuple(pads[1])) if pads is not None else ((0,) * d, (0,) * d)
     _check_window(k_shape, s, dil, (pb, pe), groups)
     out = tuple(
@@ -165,7 +166,7 @@ def conv_transpose_matrix(
     c_out_g = w.shape[1]
     c_out = c_out_g * groups
     k_shape = w.shape[2:]
-    s, dil, op = _tuple(stride, d), _tuple(dilation, d), _tuple(output_padding, d)
+    s, dil, op = per_axis(stride, d), per_axis(dilation, d), per_axis(output_padding, d)
     pb, pe = (tuple(pads[0]), tuple(pads[1])) if pads is not None else ((0,) * d, (0,) * d)
     _check_window(k_shape, s, dil, (pb, pe), groups, op)
     out = tuple(
@@ -210,9 +211,9 @@ def pool_windows(
     """
     c, spatial = int(in_shape[0]), tuple(int(s) for s in in_shape[1:])
     d = len(spatial)
-    k_shape = _tuple(kernel, d)
-    s = _tuple(stride if stride is not None else k_shape, d)
-    dil = _tuple(dilation, d)
+    k_shape = per_axis(kernel, d)
+    s = per_axis(stride if stride is not None else k_shape, d)
+    dil = per_axis(dilation, d)
     pb, pe = (tuple(pads[0]), tuple(pads[1])) if pads is not None else ((0,) * d, (0,) * d)
     _check_window(k_shape, s, dil, (pb, pe))
     out = tuple(

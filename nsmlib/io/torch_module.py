@@ -112,7 +112,7 @@ def _pads(mod, d: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
             return (0,) * d, (0,) * d
         total = [mod.dilation[a] * (mod.kernel_size[a] - 1) for a in range(d)]  # "same"
         return tuple(t // 2 for t in total), tuple(t - t // 2 for t in total)
-    p = structured._tuple(mod.padding, d)
+    p = structured.per_axis(mod.padding, d)
     return p, p
 
 
@@ -139,7 +139,7 @@ def _conv_transpose(mod, pos: str, shape: Shape | None = None) -> list[Step]:
     d = mod.weight.ndim - 2
     _check_padding_mode(mod, pos)
     shape = _spatial(mod, pos, shape, d)
-    p = structured._tuple(mod.padding, d)
+    p = structured.per_axis(mod.padding, d)
     M, out = structured.conv_transpose_matrix(
         _np(mod.weight, "its weight"),
         shape,
@@ -153,9 +153,9 @@ def _conv_transpose(mod, pos: str, shape: Shape | None = None) -> list[Step]:
 
 
 def _pool_args(mod, d: int):
-    k = structured._tuple(mod.kernel_size, d)
-    s = structured._tuple(mod.stride if mod.stride is not None else k, d)
-    p = structured._tuple(mod.padding, d)
+    k = structured.per_axis(mod.kernel_size, d)
+    s = structured.per_axis(mod.stride if mod.stride is not None else k, d)
+    p = structured.per_axis(mod.padding, d)
     return k, s, (p, p)
 
 

@@ -55,9 +55,9 @@ from nsmlib.errors import InputError
 from nsmlib.methods.answer import answer
 from nsmlib.methods.options import SolveClock, SolveOptions
 from nsmlib.methods.subsets import (
-    _boxes,
     candidate_subsets,
     count_subsets,
+    subset_boxes,
     subset_layout,
     subset_space,
 )
@@ -188,7 +188,7 @@ class _Decomposition(_core.Search):
                 "use method='milp'"
             )
         self.subsets = candidate_subsets(self.space)
-        self.lo, self.up = _boxes(self.space, self.subsets)
+        self.lo, self.up = subset_boxes(self.space, self.subsets)
         self.bounder = _Bounder(problem.network, self.T, self.space)
         self.lb = np.zeros((S, self.k))  # per-target lower bounds
         self.best = np.full((S, self.k), np.inf)  # per-target best values

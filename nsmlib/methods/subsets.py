@@ -65,7 +65,7 @@ def subset_space(space, members):
     )  # fmt: skip
 
 
-def _boxes(space, subsets) -> tuple[np.ndarray, np.ndarray]:
+def subset_boxes(space, subsets) -> tuple[np.ndarray, np.ndarray]:
     """The bound boxes of all subsets, ``(S, n)`` each: fixed inputs collapsed."""
     lo, up = np.zeros((len(subsets), space.n)), np.zeros((len(subsets), space.n))
     for s, members in enumerate(subsets):

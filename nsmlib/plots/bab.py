@@ -38,7 +38,8 @@ __all__ = [
 ]
 
 
-def _box_text(node) -> str:
+def node_hover_text(node) -> str:
+    """The hover text of a branch-and-bound node: status, depth, bound, best value, box, split."""
     box = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(node.lower, node.upper, strict=True))
     split = "" if node.split_dim < 0 else f"<br>split x{node.split_dim} at {node.split_value:.4g}"
     return (
@@ -113,7 +114,7 @@ def plot_tree(tree, max_nodes: int = 500, title: str | None = None) -> go.Figure
                 mode="markers",
                 marker={"color": colour, "size": 7},
                 name=f"{status} ({len(ids)})",
-                text=[_box_text(tree.nodes[i]) for i in ids],
+                text=[node_hover_text(tree.nodes[i]) for i in ids],
                 hovertemplate="%{text}<extra></extra>",
             )
         )
@@ -337,7 +338,7 @@ def tree_step_data(tree, pos: dict[int, tuple[float, int]], upto: int) -> dict:
         "status": [status[i] for i in ids],
         "colour": [STATUS_COLOURS[status[i]] for i in ids],
         "text": [
-            _box_text(tree.nodes[i]).replace(tree.nodes[i].status, status[i], 1) for i in ids
+            node_hover_text(tree.nodes[i]).replace(tree.nodes[i].status, status[i], 1) for i in ids
         ],  # fmt: skip
         "edge_x": ex,
         "edge_y": ey,

@@ -21,7 +21,7 @@ import numpy as np
 import plotly.graph_objects as go
 
 from nsmlib.plots._style import OBJECTIVE_TITLE, TEMPLATE, colour_at, trace_points
-from nsmlib.plots.bab import STATUS_COLOURS, _box_text, tree_layout
+from nsmlib.plots.bab import STATUS_COLOURS, node_hover_text, tree_layout
 
 PHASE_COLOURS = {
     "branched": STATUS_COLOURS["branched"],
@@ -160,7 +160,7 @@ def plot_trees_side_by_side(
                                                            strict=True)]  # fmt: skip
     fig = make_subplots(rows=1, cols=2, subplot_titles=titles, horizontal_spacing=0.06)
     left, lpos = _tree_traces(phase_tree, max_nodes, PHASE_COLOURS, phase_text, False)
-    right, rpos = _tree_traces(box_tree, max_nodes, STATUS_COLOURS, _box_text, False)
+    right, rpos = _tree_traces(box_tree, max_nodes, STATUS_COLOURS, node_hover_text, False)
     for col, traces, stem in ((1, left, "z"), (2, right, "box")):
         for tr in traces:
             if tr.name:

@@ -217,7 +217,7 @@ def result_json(
 # --------------------------------------------------------------------------------------------
 
 
-def _num(v: Any) -> str:
+def exact_number(v: Any) -> str:
     """A float as the shortest text that reads back exactly; empty when missing or non-finite."""
     if v is None:
         return ""
@@ -225,7 +225,8 @@ def _num(v: Any) -> str:
     return repr(f) if np.isfinite(f) else ""
 
 
-def _table(header: list[str], body: list[list[Any]]) -> str:
+def csv_table(header: list[str], body: list[list[Any]]) -> str:
+    """A CSV table, one line per row: the ``header`` row, then the rows of ``body``."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
@@ -272,8 +273,8 @@ def result_csv(
     for r in range(m):
         for i, n in enumerate(names):
             row = [r] if several else []
-            row += [n, _num(None if x is None else x[r, i])]
-            design.append(row + ([_num(lo[i]), _num(hi[i])] if box else []))
+            row += [n, exact_number(None if x is None else x[r, i])]
+            design.append(row + ([exact_number(lo[i]), exact_number(hi[i])] if box else []))
     header = [*lead, "input", "value", *(["lower", "upper"] if box else [])]
 
     t, p, res = c["target"], c["prediction"], c["residual"]
@@ -282,17 +283,23 @@ def result_csv(
     for r in range(m_out):
         for k, a in enumerate(c["axis"]):
             row = [r] if several else []
-            row.append(_num(a))
+            row.append(exact_number(a))
             for mat in (t, p, res):
-                row.append(_num(mat[r, k]) if mat is not None and r < len(mat) else "")
+                row.append(exact_number(mat[r, k]) if mat is not None and r < len(mat) else "")
             pred.append(row)
 
     trace = [
-        [_num(pt.seconds), _num(pt.incumbent), _num(pt.bound), _num(pt.gap), pt.source]
+        [
+            exact_number(pt.seconds),
+            exact_number(pt.incumbent),
+            exact_number(pt.bound),
+            exact_number(pt.gap),
+            pt.source,
+        ]
         for pt in result.trace
     ]
     return {
-        "design": _table(header, design),
-        "prediction": _table([*lead, "axis", "target", "prediction", "residual"], pred),
-        "trace": _table(["time", "incumbent", "bound", "gap", "source"], trace),
+        "design": csv_table(header, design),
+        "prediction": csv_table([*lead, "axis", "target", "prediction", "residual"], pred),
+        "trace": csv_table(["time", "incumbent", "bound", "gap", "source"], trace),
     }

@@ -77,7 +77,7 @@ footer { margin-top: 2.5em; color: #777; font-size: 0.85em; border-top: 1px soli
 # --------------------------------------------------------------------------------------------
 
 
-def _fmt(v: Any, spec: str = ".6g") -> str:
+def format_number(v: Any, spec: str = ".6g") -> str:
     """A number as text; an en dash for a missing or non-finite one."""
     if v is None:
         return "–"
@@ -85,13 +85,14 @@ def _fmt(v: Any, spec: str = ".6g") -> str:
     return format(f, spec) if np.isfinite(f) else "–"
 
 
-def _gap_text(gap: Any) -> str:
+def gap_text(gap: Any) -> str:
+    """A relative gap as a percentage; an en dash for a missing or non-finite one."""
     if gap is None or not np.isfinite(gap):
         return "–"
     return f"{100 * float(gap):.4g} %"
 
 
-def _table(header: Sequence[str], body: Sequence[Sequence[Any]], numeric_from: int = 1) -> str:
+def html_table(header: Sequence[str], body: Sequence[Sequence[Any]], numeric_from: int = 1) -> str:
     """An HTML table; every cell escaped, cells from column ``numeric_from`` right-aligned."""
     head = "".join(f"<th>{escape(str(h))}</th>" for h in header)
     lines = []
@@ -112,18 +113,20 @@ def _certificate(result: Any, surrogate: str | None) -> str:
     css = "status-optimal" if status == "optimal" else "status-other"
     unstable = [int(u) for u in result.unstable]
     per_layer = ", ".join(map(str, unstable)) if unstable else "–"
-    timings = "; ".join(f"{k} {_fmt(v, '.3g')} s" for k, v in result.timings.items()) or "–"
+    timings = (
+        "; ".join(f"{k} {format_number(v, '.3g')} s" for k, v in result.timings.items()) or "–"
+    )
     rows = [
-        ("objective ‖F(x) − t‖₁", _fmt(result.objective)),
-        ("bound (no design does better)", _fmt(result.bound)),
-        ("gap", _gap_text(result.gap)),
+        ("objective ‖F(x) − t‖₁", format_number(result.objective)),
+        ("bound (no design does better)", format_number(result.bound)),
+        ("gap", gap_text(result.gap)),
         ("binary variables", str(int(result.binaries))),
         ("unstable ReLUs per hidden layer", f"{per_layer} ({sum(unstable)} in all)"),
         ("method", str(result.method)),
         ("bound method", str(result.bounds_method)),
         ("branch-and-bound nodes", str(int(result.nodes))),
-        ("forward error |y − F(x)|", _fmt(result.forward_error, ".3g")),
-        ("wall time", f"{_fmt(result.seconds, '.3g')} s"),
+        ("forward error |y − F(x)|", format_number(result.forward_error, ".3g")),
+        ("wall time", f"{format_number(result.seconds, '.3g')} s"),
         ("timings", timings),
     ]
     if surrogate:
@@ -150,10 +153,10 @@ def _design_table(c: dict, lo: np.ndarray | None, hi: np.ndarray | None, units: 
     for i, n in enumerate(names):
         row: list[Any] = [n, *([units[i]] if units else [])]
         if lo is not None and hi is not None:
-            row += [_fmt(lo[i]), _fmt(hi[i])]
-        row += [_fmt(x[r, i]) for r in range(m)]
+            row += [format_number(lo[i]), format_number(hi[i])]
+        row += [format_number(x[r, i]) for r in range(m)]
         body.append(row)
-    return _table(header, body, numeric_from=2 if units else 1)
+    return html_table(header, body, numeric_from=2 if units else 1)
 
 
 def _prediction_table(c: dict) -> str:
@@ -163,10 +166,10 @@ def _prediction_table(c: dict) -> str:
     body = []
     for r in range(m):
         for k, a in enumerate(axis):
-            cells = [_fmt(mat[r, k]) if mat is not None else "–" for mat in (t, p, res)]
-            body.append([*([r + 1] if several else []), _fmt(a), *cells])
+            cells = [format_number(mat[r, k]) if mat is not None else "–" for mat in (t, p, res)]
+            body.append([*([r + 1] if several else []), format_number(a), *cells])
     header = [*(["target #"] if several else []), "axis", "target", "prediction F(x)", "residual"]
-    return _table(header, body, numeric_from=0)
+    return html_table(header, body, numeric_from=0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -207,7 +210,7 @@ def _figures(
     return out
 
 
-def _figure_html(figures: list[tuple[str, Any]]) -> list[tuple[str, str]]:
+def figure_divs(figures: list[tuple[str, Any]]) -> list[tuple[str, str]]:
     """Each figure as a ``<div>``; plotly.js inlined in the first one only."""
     import plotly.io as pio
 
@@ -302,7 +305,7 @@ def html_report(
             '<p class="note">No design found: '
             f"{escape(STATUS_WORDS.get(str(result.status), str(result.status)))}.</p>"
         )
-    for sec, div in _figure_html(_figures(result, c, lo, hi, axis_name, value_name)):
+    for sec, div in figure_divs(_figures(result, c, lo, hi, axis_name, value_name)):
         parts += [f"<h2>{escape(sec)}</h2>", div]
     parts.append("<h2>Design</h2>")
     if c["x"] is None:

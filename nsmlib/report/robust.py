@@ -17,9 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from nsmlib.report.exports import _num, _table, clean, version
-from nsmlib.report.html_report import _figure_html, _fmt, _gap_text, page
-from nsmlib.report.html_report import _table as html_table
+from nsmlib.report.exports import clean, csv_table, exact_number, version
+from nsmlib.report.html_report import figure_divs, format_number, gap_text, html_table, page
 
 __all__ = ["robust_csv", "robust_json", "robust_report"]
 
@@ -62,10 +61,10 @@ def robust_csv(search: Any, *, input_names: Sequence[str] | None = None) -> str:
     for r in search.rows:
         cells = [r.get(k) for k in FIELDS]
         body.append(
-            [v if isinstance(v, str | int) or v is None else _num(v) for v in cells]
-            + [_num(v) for v in r["design"]]
+            [v if isinstance(v, str | int) or v is None else exact_number(v) for v in cells]
+            + [exact_number(v) for v in r["design"]]
         )
-    return _table([*FIELDS, *names], body)
+    return csv_table([*FIELDS, *names], body)
 
 
 def robust_report(search: Any, *, title: str = "", input_names: Sequence[str] | None = None,
@@ -80,22 +79,22 @@ def robust_report(search: Any, *, title: str = "", input_names: Sequence[str] | 
         ["", ""],
         [
             ["status", search.status],
-            ["eps (every input moves by up to)", _fmt(search.eps)],
+            ["eps (every input moves by up to)", format_number(search.eps)],
             ["candidates", len(search.rows)],
             ["worst cases certified", certified],
             ["method of the worst cases", search.method],
-            ["time limit per worst case (s)", _fmt(search.time_limit)],
+            ["time limit per worst case (s)", format_number(search.time_limit)],
             ["seconds (search / in all)", f"{search.search_seconds:.1f} / {search.seconds:.1f}"],
         ],
     )
     fig = robust_bubbles(search.rows, search.eps) if search.rows else None
     parts = [f"<h1>{escape(heading)}</h1>", "<h2>Search</h2>", settings]
     if fig is not None:
-        for sec, div in _figure_html([("Candidates (the paper's Fig. 7)", fig)]):
+        for sec, div in figure_divs([("Candidates (the paper's Fig. 7)", fig)]):
             parts += [f"<h2>{escape(sec)}</h2>", div]
     rows = [
-        [r["index"], _fmt(r["objective"]), _fmt(r.get("worst")), _fmt(r.get("bound")),
-         _gap_text(r.get("gap")), r.get("status", ""),
+        [r["index"], format_number(r["objective"]), format_number(r.get("worst")),
+         format_number(r.get("bound")), gap_text(r.get("gap")), r.get("status", ""),
          ", ".join(f"{n} {v:.4g}" for n, v in zip(names, r["design"], strict=True))]
         for r in search.rows
     ]  # fmt: skip

@@ -28,14 +28,14 @@ from nsmlib.baselines.selection.evaluator import (
     Subset,
     SubsetEvaluation,
     SubsetEvaluator,
-    _gap_closed,
+    gap_closed,
 )
 from nsmlib.baselines.selection.search import (
     SelectionResult,
-    _candidates,
-    _check_select,
-    _progress,
-    _result,
+    check_candidates,
+    check_select,
+    progress_bar,
+    selection_result,
 )
 from nsmlib.errors import InputError
 from nsmlib.result import relative_gap
@@ -72,7 +72,7 @@ def _evaluate_all(evaluator, subsets, client, cutoff, starts, desc, progress):
     :data:`BATCH` with at most two batches per worker in flight, each batch submitted with the
     best objective known at that moment (``cutoff()``) so that pruning sees every result the
     client has returned so far."""
-    bar = _progress(None, len(subsets), desc, progress) if progress else None
+    bar = progress_bar(None, len(subsets), desc, progress) if progress else None
 
     def tick(n):
         if bar is not None:
@@ -173,9 +173,9 @@ def brute_force_selection(
         evaluations; certified: ``bound``, ``gap``, ``status``.
     """
     t0 = time.perf_counter()
-    select = _check_select(select)
+    select = check_select(select)
     ev = evaluator or SubsetEvaluator(network, targets, lower, upper, certify=certify, **options)
-    cand = _candidates(candidates, ev.network.input_size)
+    cand = check_candidates(candidates, ev.network.input_size)
     sizes = _sizes(ev, cand, select)
     _check_count(cand, sizes, limit, force)
     subsets = [s for d in sizes for s in itertools.combinations(cand, d)]
@@ -192,8 +192,8 @@ def brute_force_selection(
         sweep.exhaust(ev, order, "brute force (MILP)", cutoff=cutoff, starts=starts)
         bound = min(e.bound for e in sweep.evaluated.values())
         gap = relative_gap(sweep.best[0], bound)
-        status = "optimal" if _gap_closed(gap, ev.mip_gap) else "time_limit"
-    return _result(
+        status = "optimal" if gap_closed(gap, ev.mip_gap) else "time_limit"
+    return selection_result(
         "brute force",
         sweep.best[1],
         t0,

@@ -29,9 +29,9 @@ from nsmlib.bounds.base import check_box
 from nsmlib.design import check_targets
 from nsmlib.errors import InputError
 from nsmlib.heuristics.polish import polish
-from nsmlib.shipped import read_network
 from nsmlib.problem import InverseProblem, invert
 from nsmlib.result import ABS_GAP
+from nsmlib.shipped import read_network
 
 HEURISTICS = ("gradient", "grid")
 """Heuristic evaluations of a subset: ``gradient`` (the library's polished gradient start,
@@ -45,7 +45,7 @@ GRID_POINT_LIMIT = 250_000
 Subset = tuple[int, ...]
 
 
-class _Certified:
+class Certified:
     """The certificate test that :class:`SubsetEvaluation` and
     :class:`~nsmlib.baselines.selection.search.SelectionResult` share (both have ``status``)."""
 
@@ -56,14 +56,14 @@ class _Certified:
         return self.status == "optimal"
 
 
-def _gap_closed(gap: float, mip_gap: float) -> bool:
+def gap_closed(gap: float, mip_gap: float) -> bool:
     """Whether a relative ``gap`` counts as closed at the MILP tolerance ``mip_gap`` (at least
     1e-9, with a relative slack of 1e-4 for the solver's round-off)."""
     return gap <= max(mip_gap, 1e-9) * 1.0001
 
 
 @dataclass
-class SubsetEvaluation(_Certified):
+class SubsetEvaluation(Certified):
     r"""The continuous inversion of all targets on one subset :math:`S`.
 
     Attributes
@@ -98,7 +98,8 @@ class SubsetEvaluation(_Certified):
     status: str = "heuristic"
 
 
-def _subset(subset: Iterable[int], n: int) -> Subset:
+def check_subset(subset: Iterable[int], n: int) -> Subset:
+    """``subset`` as a sorted tuple of distinct input indices in ``0..n-1``."""
     try:
         s = tuple(sorted(int(i) for i in subset))
     except (TypeError, ValueError) as exc:
@@ -223,7 +224,7 @@ class SubsetEvaluator:
             (``certify=True``) ``(k, n)`` designs to start the MILP from (default: the
             library's gradient start).
         """
-        s = _subset(subset, self.network.input_size)
+        s = check_subset(subset, self.network.input_size)
         key = (s, self.key)
         hit = self.cache.get(key)
         if hit is not None and not (
@@ -316,7 +317,7 @@ class SubsetEvaluator:
         )
         status = res.status
         if stop.is_set() and status != "optimal":
-            status = "optimal" if _gap_closed(res.gap, self.mip_gap) else "pruned"
+            status = "optimal" if gap_closed(res.gap, self.mip_gap) else "pruned"
         xs = None if res.x is None else np.atleast_2d(res.x)
         return SubsetEvaluation(
             s,

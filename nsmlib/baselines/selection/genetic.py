@@ -17,10 +17,10 @@ from nsmlib.baselines.selection.brute_force import count_subsets
 from nsmlib.baselines.selection.evaluator import Subset, SubsetEvaluation, SubsetEvaluator
 from nsmlib.baselines.selection.search import (
     SelectionResult,
-    _candidates,
-    _check_select,
-    _progress,
-    _result,
+    check_candidates,
+    check_select,
+    progress_bar,
+    selection_result,
 )
 from nsmlib.errors import InputError
 
@@ -87,10 +87,10 @@ def genetic_selection(
         evaluations, ``trace``.
     """
     t0 = time.perf_counter()
-    select = _check_select(select)
+    select = check_select(select)
     _check_settings(population, generations, mutation, crossover, tournament, elite)
     ev = evaluator or SubsetEvaluator(network, targets, lower, upper, **options)
-    cand = _candidates(candidates, ev.network.input_size)
+    cand = check_candidates(candidates, ev.network.input_size)
     d = min(select, len(cand))
     space = count_subsets(len(cand), d)
     run = _Evolution(t0, ev, cand, d, np.random.default_rng(seed))
@@ -98,7 +98,7 @@ def genetic_selection(
     pop = run.initial(size)
     fit = [run.fitness(s) for s in pop]
     run.history.append(run.best[0])
-    for g in _progress(range(generations), generations, "genetic algorithm", progress):
+    for g in progress_bar(range(generations), generations, "genetic algorithm", progress):
         if len(run.evaluated) >= space:
             break
         pop = run.breed(pop, fit, size, elite, tournament, crossover, mutation)
@@ -229,7 +229,7 @@ class _Evolution:
 
     def snapshot(self) -> SelectionResult:
         """The result so far."""
-        return _result(
+        return selection_result(
             "genetic",
             self.best[1],
             self.t0,

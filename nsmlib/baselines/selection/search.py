@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nsmlib.baselines.selection.evaluator import Subset, SubsetEvaluation, _Certified, _subset
+from nsmlib.baselines.selection.evaluator import Certified, Subset, SubsetEvaluation, check_subset
 from nsmlib.errors import InputError
 
 
 @dataclass
-class SelectionResult(_Certified):
+class SelectionResult(Certified):
     r"""The best subset a selection search found, with what it cost.
 
     Attributes
@@ -90,7 +90,7 @@ class SelectionResult(_Certified):
         )
 
 
-def _result(
+def selection_result(
     method: str, winner: SubsetEvaluation, t0: float, evaluations: int, **fields
 ) -> SelectionResult:
     """The result of a search begun at ``t0`` (:func:`time.perf_counter`) whose best evaluation
@@ -107,16 +107,17 @@ def _result(
     )
 
 
-def _candidates(candidates: Iterable[int] | None, n: int) -> tuple[int, ...]:
+def check_candidates(candidates: Iterable[int] | None, n: int) -> tuple[int, ...]:
+    """The candidate inputs as a non-empty subset of ``0..n-1`` (all ``n`` for ``None``)."""
     if candidates is None:
         return tuple(range(n))
-    c = _subset(candidates, n)
+    c = check_subset(candidates, n)
     if not c:
         raise InputError("the candidate set is empty")
     return c
 
 
-def _progress(iterable, total: int, desc: str, enabled: bool):
+def progress_bar(iterable, total: int, desc: str, enabled: bool):
     """``iterable`` behind a tqdm bar (or a bare bar to update by hand, for ``None``)."""
     if not enabled:
         return iterable
@@ -125,7 +126,8 @@ def _progress(iterable, total: int, desc: str, enabled: bool):
     return tqdm(iterable, total=total, desc=desc, leave=False)
 
 
-def _check_select(select: int) -> int:
+def check_select(select: int) -> int:
+    """``select`` (how many inputs a selection may use) as a positive integer."""
     if int(select) != select or select < 1:
         raise InputError(f"select must be a positive integer, got {select}")
     return int(select)

@@ -54,6 +54,7 @@ from nsmlib.physics.halftone.model import (
     neugebauer_primaries,
     neugebauer_reflectance,
     paper_white,
+    read_ink_library,
     yule_nielsen_reflectance,
 )
 from nsmlib.physics.halftone.painting import Painting, sample_targets, synthetic_painting
@@ -83,6 +84,7 @@ __all__ = [
     "neugebauer_primaries",
     "neugebauer_reflectance",
     "paper_white",
+    "read_ink_library",
     "sample_targets",
     "synthetic_painting",
     "write_ink_library",

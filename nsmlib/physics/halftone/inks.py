@@ -34,8 +34,8 @@ from nsmlib.physics.halftone.model import (
     INK_LIBRARY_PATH,
     WAVELENGTHS,
     YULE_NIELSEN_N,
-    _load_library,
     ink_library,
+    read_ink_library,
 )
 
 LIBRARY_SEED = 2022
@@ -249,7 +249,7 @@ def write_ink_library(path: str | Path | None = None) -> Path:
     target = Path(path) if path is not None else INK_LIBRARY_PATH
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(ink_library_text())
-    _load_library.cache_clear()
+    read_ink_library.cache_clear()
     return target
 
 

@@ -139,7 +139,8 @@ def _readonly(values: Sequence[float]) -> np.ndarray:
 
 
 @cache
-def _load_library(path: str) -> tuple[tuple[Ink, ...], np.ndarray]:
+def read_ink_library(path: str) -> tuple[tuple[Ink, ...], np.ndarray]:
+    """The inks and the paper reflectance of the ink library at ``path`` (read once, cached)."""
     p = Path(path)
     if not p.is_file():
         raise InputError(f"ink library {p} is missing; run `python -m nsmlib.physics.halftone`")
@@ -162,12 +163,12 @@ def _load_library(path: str) -> tuple[tuple[Ink, ...], np.ndarray]:
 def ink_library(path: str | Path | None = None) -> tuple[Ink, ...]:
     """All inks of the library file (default :data:`INK_LIBRARY_PATH`), in library order:
     CMYK, the four spot colours, the seeded hues by hue angle, the neutrals."""
-    return _load_library(str(path or INK_LIBRARY_PATH))[0]
+    return read_ink_library(str(path or INK_LIBRARY_PATH))[0]
 
 
 def paper_white(path: str | Path | None = None) -> np.ndarray:
     """The paper's reflectance :math:`R_p(\\lambda)`, read-only ``(31,)``."""
-    return _load_library(str(path or INK_LIBRARY_PATH))[1]
+    return read_ink_library(str(path or INK_LIBRARY_PATH))[1]
 
 
 def ink_index(name: str) -> int:
