@@ -28,6 +28,7 @@ encoded with the sRGB transfer function and clipped to :math:`[0, 1]`.
 
 from __future__ import annotations
 
+import sys
 import warnings
 from functools import cache
 from types import ModuleType
@@ -53,10 +54,23 @@ e.g. ``"FL11"``, are accepted too)."""
 
 
 def _colour() -> ModuleType:
-    """The ``colour`` module, imported on first use with its import-time warnings silenced."""
+    """The ``colour`` module, imported on first use with its import-time warnings silenced.
+
+    Without matplotlib installed, colour-science puts stand-ins (``MagicMock`` objects) for
+    ``matplotlib`` and its submodules into ``sys.modules``.  Any later ``import matplotlib``
+    then "succeeds", and Pyomo, which probes for matplotlib when ``pyomo.environ`` loads its
+    plugins, fails to import at all.  The stand-ins are removed again here (colour's plotting,
+    which nsmlib does not use, is the only thing that reads them).
+    """
+    if "colour" in sys.modules:
+        return sys.modules["colour"]
+    before = set(sys.modules)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         import colour
+    for name in set(sys.modules) - before:
+        if name.split(".")[0] == "matplotlib" and not isinstance(sys.modules[name], ModuleType):
+            del sys.modules[name]
     return colour
 
 

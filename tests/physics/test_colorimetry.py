@@ -111,3 +111,24 @@ def test_import_is_lazy() -> None:
     code = "import sys, nsmlib.physics.halftone; print('colour' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_pyomo_still_imports_after_colour() -> None:
+    """colour-science, without matplotlib, leaves stand-ins for it in ``sys.modules``, and
+    ``pyomo.environ`` then failed to import (a Pyomo model built after any colour was shown);
+    a fresh interpreter checks the order colour, then Pyomo."""
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np\n"
+        "from nsmlib.physics import colorimetry\n"
+        "colorimetry.spectra_to_xyz(np.ones(colorimetry.WAVELENGTHS.size))\n"
+        "import pyomo.environ as pyo\n"
+        "m = pyo.ConcreteModel(); m.x = pyo.Var(bounds=(0, 1))\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=False
+    )
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
