@@ -41,12 +41,32 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable, Iterable, Iterator
 
 import numpy as np
 
 from nsmlib import validate
+from nsmlib.cli.options import (
+    LazyChoices,
+    add_cluster_options,
+    add_invert_options,
+    bound_methods,
+    bounds_help,
+    model_help,
+    readme_tables,
+    worst_methods,
+)
 from nsmlib.errors import DimensionError, InputError, NsmlibError
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_INFEASIBLE",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_NOT_CERTIFIED",
+    "build_parser",
+    "main",
+    "readme_tables",
+]
 
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
@@ -427,172 +447,11 @@ def _cmd_surrogates(args) -> int:
     return 0
 
 
-def _bound_methods() -> list[str]:
-    """The bound methods of the registry (:data:`nsmlib.bounds.BOUND_METHODS`), as it is now:
-    an entry added in Python is a choice of ``--bounds`` and ``bounds --method``."""
-    from nsmlib.bounds import BOUND_METHODS
-
-    return BOUND_METHODS.names()
-
-
-def _solve_methods() -> list[str]:
-    """The solve methods of the registry (:data:`nsmlib.methods.METHODS`), as it is now."""
-    from nsmlib.methods import METHODS
-
-    return METHODS.names()
-
-
-def _escape(text: str) -> str:
-    """A registry's words as an argparse help string (which %-formats it)."""
-    return text.replace("%", "%%")
-
-
-class _Choices:
-    """An option's ``choices`` read from a registry each time argparse looks at them (checking a
-    value, writing the help), not when the parser is built: a registry that is slow to import
-    costs nothing to a command that does not use it."""
-
-    def __init__(self, read: Callable[[], Iterable[str]]) -> None:
-        self._read = read
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(list(self._read()))
-
-    def __contains__(self, value: object) -> bool:
-        return value in list(self._read())
-
-    def __len__(self) -> int:
-        return len(list(self._read()))
-
-
-def _worst_methods() -> list[str]:
-    """The worst-case methods (:data:`nsmlib.robustness.METHODS`: the solve methods of
-    :data:`nsmlib.methods.METHODS` that answer worst cases), as they are now."""
-    from nsmlib import robustness
-
-    return list(robustness.METHODS)
-
-
-def _bounds_help(default: str) -> str:
-    from nsmlib.bounds import BOUND_METHODS
-
-    text = f"how the pre-activation bounds are computed (default {default}): {BOUND_METHODS.help()}"
-    return _escape(text)
-
-
-def _methods_help() -> str:
-    from nsmlib.methods import METHODS
-
-    return _escape(
-        "the solve method, overriding --solver (any name registered in nsmlib.methods.METHODS): "
-        f"{METHODS.help()}"
-    )
-
-
-def _model_help() -> str:
-    """``MODEL``'s help: the suffixes of :data:`nsmlib.io.FILE_READERS`, as it is now."""
-    from nsmlib.io import FILE_READERS
-
-    return _escape(f"a model file ({', '.join(FILE_READERS)}) or a shipped surrogate's name")
-
-
-def readme_tables() -> str:
-    """The README's tables of the bound methods, the solve methods and the readers, built from
-    their registries (:data:`nsmlib.bounds.BOUND_METHODS`, :data:`nsmlib.methods.METHODS`,
-    :data:`nsmlib.io.FILE_READERS`); ``tests/test_registries.py`` checks that the README holds
-    exactly this text.
-
-    Returns
-    -------
-    str
-        Markdown: a heading line and a table per registry, separated by blank lines.
-    """
-    from nsmlib.bounds import BOUND_METHODS
-    from nsmlib.io import FILE_READERS
-    from nsmlib.methods import METHODS
-
-    parts = [
-        (
-            "Bound methods (`nsmlib.bounds.BOUND_METHODS`; `invert --bounds`, `bounds --method`, "
-            "App 1's bound picker):",
-            BOUND_METHODS.markdown_table(),
-        ),
-        (
-            "Solve methods (`nsmlib.methods.METHODS`; `invert --method`, "
-            "`InverseProblem.solve(method=...)`):",
-            METHODS.markdown_table(),
-        ),
-        (
-            "Readers (`nsmlib.io.FILE_READERS`, by file suffix; `MODEL`, "
-            "`nsmlib.read_network`, App 1's upload):",
-            FILE_READERS.markdown_table(("suffix", "label", "what it reads")),
-        ),
-    ]
-    return "\n".join(f"{head}\n\n{table}" for head, table in parts)
-
-
-def _add_invert_options(p: argparse.ArgumentParser) -> None:
-    """The options that ``invert`` and ``batch`` share (box, bounds, solver, constraints)."""
-    p.add_argument("model", help=_model_help())
-    p.add_argument("--lower", default="0", help="number or comma list per input (default 0)")
-    p.add_argument("--upper", default="1", help="number or comma list per input (default 1)")
-    p.add_argument("--bounds", default="auto", choices=_bound_methods(), help=_bounds_help("auto"))
-    p.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
-    p.add_argument("--threads", type=int, default=None)
-    p.add_argument("--mip-gap", type=float, default=1e-4)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--select", type=int, default=None, help="at most D inputs non-zero")
-    p.add_argument(
-        "--grid", default=None, help="steps K (or a comma list): x = lower + j (upper-lower)/K"
-    )
-    p.add_argument("--sum", type=float, default=None, help="the inputs must sum to S")
-    p.add_argument(
-        "--solver",
-        default="auto",
-        choices=["auto", "milp", "bab"],
-        help="milp: HiGHS on the big-M MILP; bab: nsmlib's branch-and-bound; auto: by size",
-    )
-    p.add_argument(
-        "--method",
-        default=None,
-        choices=_solve_methods(),
-        help=_methods_help(),
-    )
-    p.add_argument(
-        "--start",
-        default="gradient",
-        choices=["gradient", "none"],
-        help="starting design: a polished gradient search (default) or none",
-    )
-    p.add_argument(
-        "--hybrid",
-        action="store_true",
-        help="run the neural adjoint beside the MILP, handing its designs to HiGHS",
-    )
-
-
-def _add_cluster_options(p: argparse.ArgumentParser, jobs_alias: bool = False) -> None:
-    flags = ["--workers", "--jobs"] if jobs_alias else ["--workers"]
-    p.add_argument(
-        *flags,
-        dest="workers",
-        type=int,
-        default=None,
-        help="Dask workers of a local cluster (default: the cores)",
-    )
-    p.add_argument(
-        "--scheduler",
-        default=None,
-        help="address of a running Dask scheduler, tcp://host:port or host:port "
-        "(default: $DASK_SCHEDULER_ADDRESS)",
-    )
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="nsmlib", description="Mixed-integer neural inverse design.")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     inv = sub.add_parser("invert", help="certified inverse design of a ReLU surrogate")
-    _add_invert_options(inv)
+    add_invert_options(inv)
     inv.add_argument("--target", required=True, help=".npy/.csv/.json file or comma list")
     inv.add_argument("--json", action="store_true", help="print one JSON object")
     inv.add_argument(
@@ -600,19 +459,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     inv.set_defaults(func=_cmd_invert)
     bnd = sub.add_parser("bounds", help="pre-activation bounds and stable/unstable ReLUs")
-    bnd.add_argument("model", help=_model_help())
-    bnd.add_argument("--method", default="lp", choices=_bound_methods(), help=_bounds_help("lp"))
+    bnd.add_argument("model", help=model_help())
+    bnd.add_argument("--method", default="lp", choices=bound_methods(), help=bounds_help("lp"))
     bnd.add_argument("--lower", default="0")
     bnd.add_argument("--upper", default="1")
     bnd.add_argument("--select", type=int, default=None)
     bnd.add_argument("--grid", default=None)
     bnd.add_argument("--sum", type=float, default=None)
     bnd.add_argument("--t-max", type=float, default=2.0, help="seconds per MILP (milp)")
-    _add_cluster_options(bnd, jobs_alias=True)
+    add_cluster_options(bnd, jobs_alias=True)
     bnd.add_argument("--json", action="store_true")
     bnd.set_defaults(func=_cmd_bounds)
     rob = sub.add_parser("robustness", help="certified worst case under perturbation")
-    rob.add_argument("model", help=_model_help())
+    rob.add_argument("model", help=model_help())
     rob.add_argument("--design", required=True, help=".npy/.csv/.json file or comma list")
     rob.add_argument("--target", required=True, help=".npy/.csv/.json file or comma list")
     rob.add_argument("--eps", type=float, required=True, help="perturbation per coordinate")
@@ -625,24 +484,24 @@ def build_parser() -> argparse.ArgumentParser:
     rob.add_argument("--threads", type=int, default=None)
     rob.add_argument(
         "--method",
-        choices=_Choices(_worst_methods),  # read when used: robustness is not imported to parse
+        choices=LazyChoices(worst_methods),  # read when used: robustness is not imported to parse
         metavar="METHOD",  # argparse would read the choices to check a metavar made of them
         default="auto",
         help="the worst-case method, one of %(choices)s (nsmlib.robustness.METHODS; default "
         "auto): bab: input-splitting branch-and-bound; milp: HiGHS; auto: the rule of "
-        "nsmlib.robustness (bab first for at most 8 free inputs, then the MILP)",
+        "nsmlib.methods.auto (bab first for at most 8 free inputs, then the MILP)",
     )
     rob.add_argument("--json", action="store_true")
     rob.set_defaults(func=_cmd_robustness)
     bat = sub.add_parser("batch", help="many independent targets, on Dask, resumable")
-    _add_invert_options(bat)
+    add_invert_options(bat)
     bat.add_argument("--targets", required=True, help=".npy/.csv/.json matrix, one target a row")
     bat.add_argument(
         "--out",
         required=True,
         help="JSON-lines results file (appended, resumed; locked while a batch writes it)",
     )
-    _add_cluster_options(bat)
+    add_cluster_options(bat)
     bat.add_argument("--json", action="store_true", help="print a JSON summary at the end")
     bat.set_defaults(func=_cmd_batch)
     sur = sub.add_parser("surrogates", help="list the shipped surrogates")
