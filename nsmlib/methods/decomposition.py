@@ -556,7 +556,7 @@ def _decompose(problem, options, clock, client) -> InversionResult:
     dec.root()
     dec.prune(ROOT)
     report("decomposition")
-    rounds = dec.refine(clock.t0 + REFINE_SHARE * options.time_limit, report)
+    rounds = dec.refine(clock.budget.stage("refine", share=REFINE_SHARE).deadline, report)
     clock.timings["bounds"] = t = clock.elapsed()
     reason = _waves(dec, clock, client, report)
     clock.timings["bab"] = clock.elapsed() - t
