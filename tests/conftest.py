@@ -27,10 +27,13 @@ def pytest_addoption(parser):
     )
 
 
-#: the xdist groups that run first, in this order (each on one worker, from its start): the
-#: class-at-once load test (minutes alone), the notebooks beside their busy processes, then
-#: every other test that drives the session's Chromium (one browser and one voila per worker)
-FIRST_GROUPS = ("load", "notebooks", "browser")
+#: the xdist groups that start first, one on each worker: the class-at-once load test (six
+#: minutes alone) and the notebooks beside their busy processes (eight)
+FIRST_GROUPS = ("load", "notebooks")
+#: the group that runs last: every other test that drives the session's Chromium (one browser and
+#: one voila per worker), whose pages wait 30 s for an action: after the library's tests, when
+#: the notebooks (and their busy processes) are done unless the machine is far slower than usual
+LAST_GROUP = "browser"
 
 #: fixtures that start a browser (tests/apps/conftest.py): their tests share a worker
 BROWSER_FIXTURES = frozenset({"browser", "page", "open_app", "app_page"})
@@ -75,7 +78,8 @@ def _mark_slow_tests(items: list[pytest.Item]) -> None:
 
 
 def _group(item: pytest.Item, browser_modules: set[str]) -> str | None:
-    """The xdist group of ``item``: one of :data:`FIRST_GROUPS`, its module's path where its
+    """The xdist group of ``item``: one of :data:`FIRST_GROUPS`, :data:`LAST_GROUP` (every test
+    of a module where a test uses a browser), its module's path where its
     module holds a module-scoped fixture it uses (started once, on one worker), else none."""
     module = item.nodeid.split("::")[0]
     if module == "tests/apps/test_load.py":
@@ -83,7 +87,7 @@ def _group(item: pytest.Item, browser_modules: set[str]) -> str | None:
     if item.nodeid.startswith("tests/test_notebooks.py::test_notebook_runs["):
         return "notebooks"
     if module in browser_modules:
-        return "browser"  # the whole module: its module fixtures start once
+        return LAST_GROUP  # the whole module: its module fixtures start once
     info = getattr(item, "_fixtureinfo", None)
     defs = getattr(info, "name2fixturedefs", {}) or {}
     if any(d and d[-1].scope in ("module", "package", "class") for d in defs.values()):
@@ -99,9 +103,11 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     worker, in order, so the browser tests share one Chromium and one voila server, the
     notebooks share their busy processes (``NSM_TEST_LOAD``) and a module's fixture (a Dask
     cluster, a served voila, a solve) starts once.  The tests are then ordered as xdist hands
-    them out: the groups of :data:`FIRST_GROUPS` first (the longest first, so the rest runs
-    beside them), then the groups and tests that hold a ``slow`` test, then the others; within
-    each, collection order.  Without xdist the marks do nothing and the order is the same.
+    them out: the groups of :data:`FIRST_GROUPS` first (the longest, so the rest runs beside
+    them), then the groups and tests that hold a ``slow`` test, then the others, then
+    :data:`LAST_GROUP` (by then, on a machine as fast as usual, the notebooks' busy processes are
+    gone, as in a serial run);
+    within each, collection order.  Without xdist the marks do nothing and the order is the same.
     """
     _mark_slow_tests(items)
     browser_modules = {
@@ -127,6 +133,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         unit = groups[id(item)] or item.nodeid
         if unit in FIRST_GROUPS:
             tier = FIRST_GROUPS.index(unit)
+        elif unit == LAST_GROUP:
+            tier = len(FIRST_GROUPS) + 2
         else:
             tier = len(FIRST_GROUPS) + (unit not in slow_units)
         return tier, first_seen[unit], i
