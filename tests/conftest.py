@@ -30,9 +30,10 @@ def pytest_addoption(parser):
 #: the xdist groups that start first, one on each worker: the class-at-once load test (six
 #: minutes alone) and the notebooks beside their busy processes (eight)
 FIRST_GROUPS = ("load", "notebooks")
-#: the group that runs last: every other test that drives the session's Chromium (one browser and
-#: one voila per worker), whose pages wait 30 s for an action: after the library's tests, when
-#: the notebooks (and their busy processes) are done unless the machine is far slower than usual
+#: the groups that run last, one per module: every other test that drives the session's
+#: Chromium (one browser and one voila per worker), whose pages wait 30 s for an action: after
+#: the library's tests, when the notebooks (and their busy processes) are done unless the
+#: machine is far slower than usual; both workers share them out
 LAST_GROUP = "browser"
 
 #: fixtures that start a browser (tests/apps/conftest.py): their tests share a worker
@@ -86,8 +87,8 @@ def _group(item: pytest.Item, browser_modules: set[str]) -> str | None:
         return "load"
     if item.nodeid.startswith("tests/test_notebooks.py::test_notebook_runs["):
         return "notebooks"
-    if module in browser_modules:
-        return LAST_GROUP  # the whole module: its module fixtures start once
+    if module in browser_modules:  # the whole module on one worker: its fixtures start once
+        return f"{LAST_GROUP}:{module}"
     info = getattr(item, "_fixtureinfo", None)
     defs = getattr(info, "name2fixturedefs", {}) or {}
     if any(d and d[-1].scope in ("module", "package", "class") for d in defs.values()):
@@ -133,7 +134,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         unit = groups[id(item)] or item.nodeid
         if unit in FIRST_GROUPS:
             tier = FIRST_GROUPS.index(unit)
-        elif unit == LAST_GROUP:
+        elif unit.startswith(f"{LAST_GROUP}:"):
             tier = len(FIRST_GROUPS) + 2
         else:
             tier = len(FIRST_GROUPS) + (unit not in slow_units)

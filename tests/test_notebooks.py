@@ -59,8 +59,13 @@ def _params(notebooks: list[Path]) -> list:
 
 @pytest.fixture(scope="module")
 def machine_load():
-    """``NSM_TEST_LOAD`` busy processes for the notebooks of this module (none when unset)."""
-    with busy(load_from_env()) as procs:
+    """``NSM_TEST_LOAD`` busy processes beside the notebooks of this module (none when unset).
+
+    Under pytest-xdist the suite's other workers count: ``make test`` hands the notebooks to one
+    worker early, while the other runs the CPU-bound rest of the suite (the class load test
+    first), so ``NSM_TEST_LOAD=2`` on two workers starts one busy process of its own."""
+    others = max(0, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) - 1)
+    with busy(max(0, load_from_env() - others)) as procs:
         yield procs
 
 

@@ -159,7 +159,6 @@ class BranchingExplorerApp(AppShell):
         self._steps: list[int] = []
         self._shown_ids: list[int] = []
         self._grid: Any = None
-        self._live_problem: InverseProblem | None = None
         self._limit = float(time_limit)
         c = self.controls
         c.lock(c.reset_button)
@@ -268,10 +267,9 @@ class BranchingExplorerApp(AppShell):
         def solve(**run: Any) -> InversionResult:
             cons = s.design_constraints()
             problem = InverseProblem(s.network, target, s.lower, s.upper, **cons)
-            self._live_problem = problem  # its live tree grows while the search runs
-            return problem.solve(**opts, **run)
+            return problem.solve(**opts, **run)  # its live tree arrives as progress events
 
-        self._live_problem, self._limit = None, opts["time_limit"]
+        self._limit = opts["time_limit"]
         return solve
 
     def _clear_for_run(self) -> None:

@@ -24,7 +24,7 @@ They hold for :func:`nsmlib.io.read_network` and every reader, the command line 
 Override them per call (``read_network(path, limits=ReadLimits(...))``), for a block of code
 (``with using(ReadLimits(...)):``), for a process through ``NSM_READ_MATRIX_ENTRIES`` and
 ``NSM_READ_TOTAL_ENTRIES``, or by assigning the module constants.  App 1 reads uploads with
-tighter caps, its parameter cap for both (:mod:`nsmlib.apps._upload`).
+tighter caps, its parameter cap for both (:mod:`nsmlib.apps.upload`).
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ The modules: :mod:`.guard` (the kernel websocket guard), :mod:`.redact` (the tok
 out of the kernels and the log), :mod:`.kernels` (the kernel manager), :mod:`.routes` (routes
 and pages), :mod:`.config` (:func:`configure`).
 
-The kernels inherit the environment: :mod:`nsmlib.apps._limits` reads ``NSM_SERVED``,
+The kernels inherit the environment: :mod:`nsmlib.apps.limits` reads ``NSM_SERVED``,
 ``NSM_MAX_SOLVE``, ``NSM_SOLVE_SLOTS`` and ``NSM_QUEUE_DIR`` there.
 """
 

@@ -137,7 +137,7 @@ def configure(c: Any, env: MutableMapping[str, str] | None = None, n_apps: int =
     c.VoilaExecutor.startup_timeout = 120
     c.VoilaExecutor.timeout = 300
 
-    # what the kernels inherit: the limits of nsmlib.apps._limits, one BLAS thread each
+    # what the kernels inherit: the limits of nsmlib.apps.limits, one BLAS thread each
     env.update(
         NSM_SERVED="1",
         NSM_MAX_SOLVE=f"{max_solve:g}",

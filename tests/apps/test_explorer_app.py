@@ -43,6 +43,18 @@ def _step(page) -> int:
     return int(page.locator(".nsm-step-label .nsm-step-now").first.get_attribute("data-step"))
 
 
+def _wait_step(page, step: int, timeout_ms: int = 15_000) -> None:
+    """Wait until the step label shows ``step``: the graph and the label are separate widget
+    messages, and the label may land a moment after the graph (the asserts that follow read
+    it)."""
+    page.wait_for_function(
+        "(s) => { const e = document.querySelector('.nsm-step-label .nsm-step-now');"
+        " return e && Number(e.getAttribute('data-step')) === s; }",
+        arg=step,
+        timeout=timeout_ms,
+    )
+
+
 def _selected(page) -> int:
     return int(page.locator(".nsm-info .nsm-node-info").first.get_attribute("data-node"))
 
@@ -66,6 +78,7 @@ def test_run_step_and_click_a_node(open_app, page, page_errors, app_page):
     assert nodes > 3, status
     # the whole tree is drawn at the last step
     app_page.wait_graph(_drawn(nodes))
+    _wait_step(page, (nodes - 1) // 2)
     last = _step(page)
     assert last == (nodes - 1) // 2  # the root, then one pair of children per step
 
@@ -76,9 +89,11 @@ def test_run_step_and_click_a_node(open_app, page, page_errors, app_page):
     page.wait_for_function(
         "(s) => document.querySelector('.nsm-step-label').innerText !== s", arg=label
     )
+    _wait_step(page, last - 1)
     assert _step(page) == last - 1
     page.locator(".nsm-next").first.click()
     app_page.wait_graph(_drawn(nodes))
+    _wait_step(page, last)
     assert _step(page) == last
 
     # click the root's marker (the top of the tree) with the mouse

@@ -100,7 +100,7 @@ def _own_unit(path: Path) -> str:
 
 def test_every_unit_has_a_place_in_the_layers():
     missing = sorted(_units() - set(LAYERS))
-    assert not missing, f"place these units in LAYERS (tests/test_layers.py): {missing}"
+    assert not missing, f"place these units in LAYERS (tests/test_import_layers.py): {missing}"
 
 
 def test_imports_only_go_down():
