@@ -12,10 +12,10 @@ from typing import Any
 
 from nsmlib.bounds import BOUND_METHODS, NetworkBounds, compute_bounds
 from nsmlib.errors import DimensionError, InputError, NsmlibError, UnsupportedLayerError
-from nsmlib.shipped import read_network
 from nsmlib.network import AffineLayer, NetworkDefinition, mlp, random_mlp
 from nsmlib.problem import InverseProblem, invert
 from nsmlib.result import InversionResult, TracePoint
+from nsmlib.shipped import read_network
 
 __version__ = "0.1.0"
 

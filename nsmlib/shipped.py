@@ -7,7 +7,6 @@ points (:func:`read_network` here, :class:`nsmlib.InverseProblem`, the command l
 resolve a shipped name before they read.
 """
 
-
 from __future__ import annotations
 
 import json

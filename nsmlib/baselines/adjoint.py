@@ -17,9 +17,9 @@ import numpy as np
 
 from nsmlib.design import DesignSpace, as_design_space
 from nsmlib.heuristics.adjoint import adjoint_search
-from nsmlib.shipped import read_network
 from nsmlib.methods.answer import forward_error
 from nsmlib.result import InversionResult, TracePoint
+from nsmlib.shipped import read_network
 
 
 def neural_adjoint(
