@@ -253,6 +253,25 @@ class Search:
         """``item`` left the frontier pruned (default: nothing to record)."""
 
 
+class OnCore:
+    """The state a search reads back from its own core (``self.core``, a
+    :class:`BranchAndBound`): the incumbent's value and design, and the nodes bounded."""
+
+    core: BranchAndBound
+
+    @property
+    def incumbent(self) -> float:
+        return self.core.incumbent.value
+
+    @property
+    def x(self) -> np.ndarray | None:
+        return self.core.incumbent.x
+
+    @property
+    def nodes(self) -> int:
+        return self.core.nodes
+
+
 class BranchAndBound:
     r"""Best-first branch-and-bound state and loop over the nodes of one :class:`Search`.
 
@@ -432,6 +451,7 @@ __all__ = [
     "BranchAndBound",
     "Frontier",
     "Incumbent",
+    "OnCore",
     "Search",
     "StopRule",
     "Tolerance",

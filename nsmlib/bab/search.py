@@ -57,7 +57,7 @@ r"""What a node may split: ``input`` (a box in two), ``relu`` (an unstable neuro
 :data:`RELU_SPLIT_INPUTS` free continuous inputs)."""
 
 
-class Search(_core.Search):
+class Search(_core.OnCore, _core.Search):
     """The inversion's own part of :class:`~nsmlib.bab.core.BranchAndBound` for one target
     (the core, :attr:`core`, keeps the open boxes, the incumbent, the tolerance and the stop
     rule): a node is ``(node, info)``, a :class:`~nsmlib.bab.tree.Node` and what its parent
@@ -139,19 +139,7 @@ class Search(_core.Search):
         (none at the root; the target's share of the time limit after it)."""
         self._ids = itertools.count()
 
-    # -- the core's state ------------------------------------------------------------------
-    @property
-    def incumbent(self) -> float:
-        return self.core.incumbent.value
-
-    @property
-    def x(self) -> np.ndarray | None:
-        return self.core.incumbent.x
-
-    @property
-    def nodes(self) -> int:
-        return self.core.nodes
-
+    # -- the core's state (incumbent, x, nodes: core.OnCore) ---------------------------------
     def tol(self) -> float:
         return self.core.tau()
 

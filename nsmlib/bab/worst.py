@@ -69,7 +69,7 @@ from dataclasses import field
 
 import numpy as np
 
-from nsmlib.bab.core import BranchAndBound, Search, StopRule, Tolerance, Trace
+from nsmlib.bab.core import BranchAndBound, OnCore, Search, StopRule, Tolerance, Trace
 from nsmlib.bab.threads import blas_threads
 from nsmlib.bab.worst_bounds import node_bounds
 from nsmlib.bounds.crown import array_net
@@ -247,7 +247,7 @@ class Grid:
         return self.snap(X, lo[None], up[None])
 
 
-class _WorstSearch(Search):
+class _WorstSearch(OnCore, Search):
     """The worst case's own part of :class:`~nsmlib.bab.core.BranchAndBound` (which keeps the
     boxes in a max-heap of their upper bounds): a node is ``(lo, up, data)``, its children are
     bounded in one batch by :func:`~nsmlib.bab.worst_bounds.node_bounds`, and each new
@@ -263,19 +263,7 @@ class _WorstSearch(Search):
         )
         self.climbed = -np.inf
 
-    # -- state ------------------------------------------------------------------------------
-    @property
-    def incumbent(self) -> float:
-        return self.core.incumbent.value
-
-    @property
-    def x(self) -> np.ndarray | None:
-        return self.core.incumbent.x
-
-    @property
-    def nodes(self) -> int:
-        return self.core.nodes
-
+    # -- state (incumbent, x, nodes: core.OnCore) -----------------------------------------
     def objective(self, X: np.ndarray) -> np.ndarray:
         return np.abs(self.net.forward(X) - self.t).sum(-1)
 
